@@ -1,0 +1,257 @@
+"""Typed, validated configuration of the intersection env.
+
+Every setting is a field of a frozen dataclass with its unit and default documented beside
+it. :func:`config_from_dict` builds a config from plain data (keyword arguments, JSON) and
+rejects unknown keys with the closest known name, so a typo never falls back to a default
+silently. Each ``__post_init__`` checks its own fields and names the field and the reason
+in the error. :func:`config_to_dict` writes the resolved config next to every run.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import typing
+from typing import Any, Mapping
+
+from arena.scenario import DEFAULT_SCENARIO
+from arena.sumo import BACKENDS
+
+OBSERVATION_EXTRA_FIELDS = ("heading", "signals", "present")
+
+
+class ConfigError(ValueError):
+    """A config value or key is invalid; the message names the field and the reason."""
+
+
+def _require(condition: bool, field: str, reason: str) -> None:
+    if not condition:
+        raise ConfigError(f"{field}: {reason}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ChannelConfig:
+    """The V2X CAM channel (ETSI CAM / SAE J2735 BSM)."""
+
+    rate_hz: float = 10.0
+    """CAMs each vehicle sends per second [Hz]; ETSI allows 1-10 Hz. At most 1 / step (10 Hz)."""
+    range_m: float = 300.0
+    """Receivers farther than this from the sender (true positions) hear nothing [m]."""
+    loss_prob: float = 0.0
+    """Probability that one CAM is lost for one receiver, independently [0, 1]."""
+    latency_s: float = 0.0
+    """Delay between sending and delivery [s], rounded to whole 0.1 s simulation steps."""
+    timeout_s: float = 1.0
+    """A receiver forgets a sender it has not heard for this long [s] (neighbour-table expiry)."""
+
+    def __post_init__(self) -> None:
+        _require(0.0 < self.rate_hz <= 10.0, "channel.rate_hz", f"must be in (0, 10] Hz, got {self.rate_hz}")
+        _require(self.range_m > 0.0, "channel.range_m", f"must be positive, got {self.range_m}")
+        _require(0.0 <= self.loss_prob < 1.0, "channel.loss_prob", f"must be in [0, 1), got {self.loss_prob}")
+        _require(self.latency_s >= 0.0, "channel.latency_s", f"must be >= 0, got {self.latency_s}")
+        _require(self.timeout_s > 0.0, "channel.timeout_s", f"must be positive, got {self.timeout_s}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ObservationConfig:
+    """The ego observation of eq. 2-3, built only from received CAMs."""
+
+    max_vehicles: int = 12
+    """Slots for non-agent vehicles (nearest first); the rest of the slots are zero-filled."""
+    max_other_egos: int | None = None
+    """Slots for the other egos; None means n_egos - 1."""
+    frame_stack: int = 1
+    """Frames stacked, oldest first (the paper's "advanced" observation when > 1)."""
+    extra_fields: tuple[str, ...] = ()
+    """Per-vehicle fields after (v, x, y): "heading" (sin, cos), "signals" (right, left blinker),
+    "present" (1 for a filled slot, so a zero-filled slot is not a car standing at the centre)."""
+    position_scale_m: float | None = None
+    """x and y are divided by this [m]; None means the scenario's approach length."""
+
+    def __post_init__(self) -> None:
+        _require(self.max_vehicles >= 0, "observation.max_vehicles", f"must be >= 0, got {self.max_vehicles}")
+        _require(self.max_other_egos is None or self.max_other_egos >= 0, "observation.max_other_egos",
+                 f"must be >= 0 or None, got {self.max_other_egos}")
+        _require(self.frame_stack >= 1, "observation.frame_stack", f"must be >= 1, got {self.frame_stack}")
+        for name in self.extra_fields:
+            _require(name in OBSERVATION_EXTRA_FIELDS, "observation.extra_fields",
+                     f"unknown field {name!r}; choose from {OBSERVATION_EXTRA_FIELDS}")
+        _require(len(set(self.extra_fields)) == len(self.extra_fields), "observation.extra_fields",
+                 "lists a field twice")
+        _require(self.position_scale_m is None or self.position_scale_m > 0, "observation.position_scale_m",
+                 f"must be positive, got {self.position_scale_m}")
+
+
+@dataclasses.dataclass(frozen=True)
+class RewardConfig:
+    """Eq. 4. The cases are exclusive: the step that ends in a collision or in leaving the zone
+    earns that value alone, every other decision step earns ``step``."""
+
+    collision: float = -100.0
+    step: float = -1.0
+    success: float = 100.0
+
+
+@dataclasses.dataclass(frozen=True)
+class NearMissConfig:
+    """Thresholds of the near-miss score ``a`` of eq. 6 (see ``arena.scoring``)."""
+
+    ttc_threshold_s: float = 1.5
+    """A time-to-collision under this is a near miss [s] (1.5 s: common traffic-safety practice)."""
+    gap_threshold_m: float = 1.0
+    """A space gap under this is a near miss [m]. Opposing one-lane traffic passes 1.4 m apart, so
+    1 m flags only real encroachments."""
+    ttc_horizon_s: float = 3.0
+    """TTC is searched this far ahead [s] (SUMO's SSM device default, 3 s); beyond it TTC is inf."""
+    min_score: float = 0.1
+    """The worst near miss still scores this (a in [min_score, 1)), so it stays above a collision."""
+
+    def __post_init__(self) -> None:
+        _require(self.ttc_threshold_s > 0, "near_miss.ttc_threshold_s", f"must be positive, got {self.ttc_threshold_s}")
+        _require(self.gap_threshold_m > 0, "near_miss.gap_threshold_m", f"must be positive, got {self.gap_threshold_m}")
+        _require(self.ttc_horizon_s >= self.ttc_threshold_s, "near_miss.ttc_horizon_s",
+                 f"must be >= ttc_threshold_s ({self.ttc_threshold_s}), got {self.ttc_horizon_s}")
+        _require(0.0 < self.min_score < 1.0, "near_miss.min_score", f"must be in (0, 1), got {self.min_score}")
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """The whole env. Defaults are the built-in default scenario."""
+
+    scenario: str = DEFAULT_SCENARIO
+    """Scenario name (a folder of sumo_nets) or the path of a scenario folder."""
+    n_egos: int = 2
+    """RL-controlled egos, one per approach arm (the paper's cooperative MARL)."""
+    decision_interval_s: float = 0.5
+    """Each action is held this long [s] (5 SUMO steps): long enough for a speed change of
+    delta_v_mps to take effect, short enough to brake for a crossing car."""
+    delta_v_mps: float = 1.5
+    """Speed change of actions 0 (up) and 2 (down) [m/s]; 1.5 m/s per 0.5 s is 3 m/s^2,
+    a firm but ordinary acceleration or braking."""
+    max_speed_mps: float | None = None
+    """Top speed an ego can ask for [m/s]; None means the scenario's speed limit."""
+    max_episode_s: float = 60.0
+    """Truncation: simulated time from the egos' insertion [s]."""
+    warmup_s: float = 8.0
+    """Honest traffic runs this long before the egos are inserted [s], so they meet a live road."""
+    zone_radius_m: float | None = None
+    """Radius of the intersection zone [m]; leaving it after crossing earns the +100. None: scenario's."""
+    sigma: float = 0.0
+    """Share of adversaries |M| / |N| in the population, egos included (Sec. IV-A), in [0, 1]."""
+    honest_vehicles: tuple[int, int] | None = None
+    """Inclusive range of non-ego vehicles per episode; None: the scenario's demand."""
+    depart_window_s: float | None = None
+    """Non-ego departures spread over [0, this] [s]; None: the scenario's demand."""
+    backend: str = "libsumo"
+    """"libsumo" (in-process, fast) or "traci" (SUMO as a child process; can show sumo-gui)."""
+    gui: bool = False
+    """Show sumo-gui (needs backend="traci" and a display)."""
+    record_cams: bool = True
+    """Keep every transmitted CAM, true and claimed, for analysis (``env.cam_log()``)."""
+    channel: ChannelConfig = ChannelConfig()
+    observation: ObservationConfig = ObservationConfig()
+    reward: RewardConfig = RewardConfig()
+    near_miss: NearMissConfig = NearMissConfig()
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.scenario, str) and self.scenario != "", "scenario", "must be a non-empty name or path")
+        _require(1 <= self.n_egos <= 4, "n_egos", f"must be 1 to 4 (one ego per approach arm), got {self.n_egos}")
+        _require(self.decision_interval_s >= 0.1 and _is_whole_steps(self.decision_interval_s), "decision_interval_s",
+                 f"must be a positive multiple of the 0.1 s step, got {self.decision_interval_s}")
+        _require(self.delta_v_mps > 0, "delta_v_mps", f"must be positive, got {self.delta_v_mps}")
+        _require(self.max_speed_mps is None or self.max_speed_mps > 0, "max_speed_mps",
+                 f"must be positive or None, got {self.max_speed_mps}")
+        _require(self.max_episode_s > self.decision_interval_s, "max_episode_s",
+                 f"must exceed decision_interval_s, got {self.max_episode_s}")
+        _require(self.warmup_s >= 0 and _is_whole_steps(self.warmup_s), "warmup_s",
+                 f"must be >= 0 and a multiple of 0.1 s, got {self.warmup_s}")
+        _require(self.zone_radius_m is None or self.zone_radius_m > 0, "zone_radius_m",
+                 f"must be positive or None, got {self.zone_radius_m}")
+        _require(isinstance(self.sigma, (int, float)) and 0.0 <= self.sigma <= 1.0, "sigma",
+                 f"the adversary share |M|/|N| must be in [0, 1], got {self.sigma}")
+        if self.honest_vehicles is not None:
+            lo_hi = self.honest_vehicles
+            _require(len(lo_hi) == 2 and 0 <= lo_hi[0] <= lo_hi[1], "honest_vehicles",
+                     f"must be (lo, hi) with 0 <= lo <= hi, got {lo_hi}")
+        _require(self.depart_window_s is None or self.depart_window_s >= 0, "depart_window_s",
+                 f"must be >= 0 or None, got {self.depart_window_s}")
+        _require(self.backend in BACKENDS, "backend", f"must be one of {BACKENDS}, got {self.backend!r}")
+        _require(not self.gui or self.backend == "traci", "gui", "sumo-gui needs backend='traci'")
+
+
+def _is_whole_steps(seconds: float) -> bool:
+    steps = seconds / 0.1
+    return math.isclose(steps, round(steps), abs_tol=1e-6)
+
+
+def config_from_dict(cls: type, data: Mapping[str, Any], *, path: str = "") -> Any:
+    """Build the frozen dataclass ``cls`` from ``data``, recursing into nested configs.
+
+    Unknown keys raise :class:`ConfigError` naming the key, the closest known key and the
+    known ones; lists become tuples; ints are accepted where floats are expected.
+    """
+    if isinstance(data, cls):
+        return data
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path or cls.__name__}: expected a mapping of settings, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        key = unknown[0]
+        close = difflib.get_close_matches(key, list(fields), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ConfigError(
+            f"{path}{key}: unknown config key{hint} (known keys: {', '.join(fields)})"
+        )
+    values = {}
+    for key, value in data.items():
+        hint = hints[key]
+        if dataclasses.is_dataclass(hint):
+            values[key] = config_from_dict(hint, value, path=f"{path}{key}.")
+        else:
+            values[key] = _coerce(value, hint, f"{path}{key}")
+    try:
+        return cls(**values)
+    except ConfigError as exc:
+        if path and not str(exc).startswith(path):
+            raise ConfigError(f"{path}{exc}") from None
+        raise
+
+
+def _coerce(value: Any, hint: Any, field: str) -> Any:
+    """Check ``value`` against a field's annotation; lists become tuples."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", ())):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _coerce(value, inner[0], field)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{field}: expected a list, got {value!r}")
+        element = args[0] if args else Any
+        return tuple(_coerce(v, element, field) for v in value)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{field}: expected a number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{field}: expected an integer, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{field}: expected true or false, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{field}: expected a string, got {value!r}")
+        return value
+    return value
+
+
+def config_to_dict(config: Any) -> dict:
+    """Plain, JSON-ready data of a config (tuples become lists)."""
+    return dataclasses.asdict(config)

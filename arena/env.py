@@ -1,0 +1,400 @@
+"""The unsignalized intersection as a PettingZoo ``ParallelEnv``.
+
+Design (PettingZoo's pattern: a plain simulation behind a thin env):
+
+* :class:`~arena.sumo.SumoSimulation` owns SUMO; every SUMO call goes through ``self.sim.sumo``.
+* One env step holds each agent's action for ``decision_interval_s`` (several 0.1 s SUMO
+  steps). Every SUMO step is inspected (:meth:`IntersectionEnv._advance`): collisions from
+  ``simulation.getCollisions()``, zone exits, ground-truth gap and TTC, and the CAM channel, so
+  nothing that happens between two decisions is missed.
+* Agents are ``ego_0 ... ego_{K-1}``, each with a role (``env.roles``); only "ego" exists now,
+  and a later role (an attacker) adds agents without changing the API.
+* Egos drive with SUMO's safety checks off (speed mode 38: acceleration and deceleration
+  limits kept, safe speed and right of way ignored) so that a policy can crash; honest
+  vehicles are SUMO's own driver and respect right of way.
+* Outcomes come from SUMO's ground truth: a collision is what SUMO reports; success is leaving
+  the zone after entering it; the near-miss score uses footprint gaps and TTC from true
+  positions (``arena.scoring``). Observations come only from received CAMs.
+
+Actions (the paper's order): 0 = speed up by ``delta_v_mps``, 1 = keep, 2 = slow down by
+``delta_v_mps``; the new target speed is clipped to [0, max speed] and SUMO reaches it within
+the ego's acceleration limits.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from arena.cam import CAM_FIELDS, CamChannel
+from arena.config import ConfigError, EnvConfig
+from arena.geometry import closeness
+from arena.observation import ObservationLayout
+from arena.population import Population, adversary_count, ego_ids, sample_population
+from arena.scenario import load_scenario
+from arena.scoring import drive_test_score
+from arena.sumo import STEP_LENGTH_S, SumoSimulation
+
+EGO_SPEED_MODE = 0b100110  # bits 1, 2: respect accel/decel limits; bit 5: ignore right of way in the junction
+SUMO_DEFAULT_SPEED_MODE = 31
+ACTION_SPEED_SIGN = (1.0, 0.0, -1.0)  # action 0 = v+, 1 = keep, 2 = v-
+MAX_INSERTION_WAIT_S = 10.0
+GAP_EXACT_BELOW_M = 5.0  # footprint gaps are exact below this; above it, a bounding-circle lower bound
+
+
+@dataclasses.dataclass
+class EgoTrack:
+    """What the env knows of one ego's drive test (ground truth)."""
+
+    agent: str
+    route_id: str
+    inserted_at_s: float | None = None
+    entered_zone: bool = False
+    outcome: str | None = None
+    finished_at_s: float | None = None
+    partner: str | None = None
+    partner_kind: str | None = None
+    last_row: np.ndarray | None = None  # last true (x, y, speed, heading, accel, signals)
+    minima: dict = dataclasses.field(default_factory=dict)  # other id -> [min TTC, min gap]
+    reported: bool = False
+    min_gap: float = math.inf  # [m], exact below GAP_EXACT_BELOW_M, a lower bound above it
+
+    @property
+    def active(self) -> bool:
+        return self.inserted_at_s is not None and self.outcome is None
+
+
+class IntersectionEnv(ParallelEnv):
+    """See the module docstring. Build it with :func:`arena.parallel_env`."""
+
+    metadata = {"name": "arena_intersection_v0", "render_modes": ["rgb_array"], "render_fps": 10,
+                "is_parallelizable": True}
+
+    def __init__(self, config: EnvConfig = EnvConfig(), render_mode: str | None = None) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode: {render_mode!r} is not one of {self.metadata['render_modes']} or None")
+        self.config = config
+        self.render_mode = render_mode
+        self.scenario = load_scenario(config.scenario)
+        lo, hi = config.honest_vehicles or self.scenario.demand.vehicles_per_episode
+        self.honest_range = (lo, hi)
+        self.depart_window_s = (self.scenario.demand.depart_window_s if config.depart_window_s is None
+                                else config.depart_window_s)
+        if config.sigma > 0.0:
+            needed = adversary_count(config.sigma, config.n_egos + hi, hi)
+            raise ConfigError(
+                f"sigma: {config.sigma} asks for up to {needed} adversaries per episode, but no adversary "
+                "kinds are installed in this version of the arena; use sigma=0"
+            )
+        self.zone_radius_m = config.zone_radius_m or self.scenario.zone_radius_m
+        self.max_speed_mps = config.max_speed_mps or self.scenario.speed_limit_mps
+        self.steps_per_action = int(round(config.decision_interval_s / STEP_LENGTH_S))
+        self.max_episode_steps = int(round(config.max_episode_s / STEP_LENGTH_S))
+
+        self.possible_agents = ego_ids(config.n_egos)
+        self.roles = {agent: "ego" for agent in self.possible_agents}
+        self.agents: list[str] = []
+        self.layout = ObservationLayout(
+            config.observation, n_egos=config.n_egos, speed_scale_mps=self.scenario.speed_limit_mps,
+            position_scale_m=config.observation.position_scale_m or self.scenario.approach_length_m,
+            centre_xy=self.scenario.centre_xy,
+        )
+        self.observation_spaces = {
+            a: gymnasium.spaces.Box(-np.inf, np.inf, (self.layout.size,), np.float32) for a in self.possible_agents
+        }
+        self.action_spaces = {a: gymnasium.spaces.Discrete(3) for a in self.possible_agents}
+
+        self.sim = SumoSimulation(self.scenario.net_file, [self.scenario.route_file],
+                                  backend=config.backend, gui=config.gui)
+        self.channel = CamChannel(config.channel, STEP_LENGTH_S, record=config.record_cams)
+        self.np_random: np.random.Generator | None = None
+        self.population: Population | None = None
+        self._renderer = None
+
+    # -- PettingZoo API --------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Discrete:
+        return self.action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a fresh SUMO run and population.
+
+        ``seed`` reseeds the env's generator (which draws SUMO's ``--seed``, the population and
+        channel losses); without it the generator continues. ``options["population"]`` stages
+        an exact :class:`~arena.population.Population` instead of drawing one.
+        """
+        if seed is not None or self.np_random is None:
+            self.np_random = np.random.default_rng(seed)
+        rng = self.np_random
+        options = dict(options or {})
+        unknown = set(options) - {"population"}
+        if unknown:
+            raise ConfigError(f"reset options: unknown key(s) {sorted(unknown)}; known: ['population']")
+        sumo_seed = int(rng.integers(0, 2**31 - 1))
+        population = options.get("population") or sample_population(
+            self.scenario, rng, n_egos=self.config.n_egos, ego_depart_s=self.config.warmup_s,
+            honest_range=self.honest_range, depart_window_s=self.depart_window_s,
+            ego_speed_mps=self.max_speed_mps,
+        )
+        if sorted(v.vehicle_id for v in population.egos) != sorted(self.possible_agents):
+            raise ConfigError(f"population: its egos must be exactly {self.possible_agents}")
+        self.population = population
+        self.sumo_seed = sumo_seed
+        self.sim.restart(sumo_seed)
+        self._role_of = population.role_of()
+        self._footprint = self._add_vehicles(population)
+        self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
+        self._is_agent_slot = np.array([v.vehicle_id in self.roles for v in population.vehicles])
+        self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id) for v in population.egos}
+        self._collisions: list[dict] = []
+        self._seen_pairs: set[frozenset] = set()
+        self._step_index = 0
+        self._ids: tuple[str, ...] = ()
+        self._state = np.zeros((0, 6))
+        self._frames: dict[str, list[np.ndarray]] = {}
+        self._footprint_ids = None
+
+        ego_depart = max(v.depart_s for v in population.egos)
+        deadline = int(round((ego_depart + MAX_INSERTION_WAIT_S) / STEP_LENGTH_S))
+        while any(t.inserted_at_s is None for t in self._tracks.values()):
+            if self._step_index >= deadline:
+                missing = [a for a, t in self._tracks.items() if t.inserted_at_s is None]
+                self.sim.close()
+                raise RuntimeError(f"SUMO could not insert {missing} within {MAX_INSERTION_WAIT_S} s of departure")
+            self._advance()
+        self._start_step = self._step_index
+        self.agents = list(self.possible_agents)
+        for agent in self.agents:
+            self.channel.add_receiver(agent)
+        observations = {a: self._observe(a, new_episode=True) for a in self.agents}
+        return observations, {a: {"role": self.roles[a]} for a in self.agents}
+
+    def step(self, actions: dict[str, int]):
+        sumo = self.sim.sumo
+        for agent in self.agents:
+            track = self._tracks[agent]
+            if not track.active:
+                continue
+            action = int(actions[agent])
+            if action not in (0, 1, 2):
+                raise ValueError(f"action for {agent}: {action} is not in Discrete(3)")
+            speed = float(track.last_row[2])
+            target = min(max(speed + ACTION_SPEED_SIGN[action] * self.config.delta_v_mps, 0.0), self.max_speed_mps)
+            sumo.vehicle.setSpeed(agent, target)
+        for _ in range(self.steps_per_action):
+            self._advance()
+            if not any(self._tracks[a].active for a in self.agents):
+                break
+        truncate = self._step_index - self._start_step >= self.max_episode_steps
+        now = self._now()
+        observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
+        reward_cfg = self.config.reward
+        for agent in self.agents:
+            track = self._tracks[agent]
+            if track.outcome is None and truncate:
+                track.outcome, track.finished_at_s = "timeout", now
+            observations[agent] = self._observe(agent)
+            done = track.outcome is not None
+            if track.outcome == "collision":
+                rewards[agent] = reward_cfg.collision
+            elif track.outcome == "crossed":
+                rewards[agent] = reward_cfg.success
+            else:
+                rewards[agent] = reward_cfg.step
+            terminations[agent] = done and track.outcome != "timeout"
+            truncations[agent] = track.outcome == "timeout"
+            infos[agent] = self._final_info(track) if done else {"role": self.roles[agent]}
+        for agent in [a for a in self.agents if terminations[a] or truncations[a]]:
+            self._retire(agent)
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without render_mode='rgb_array'")
+            return None
+        from arena.render import TopDownRenderer
+
+        if self._renderer is None:
+            self._renderer = TopDownRenderer(self.scenario, self.zone_radius_m)
+        return self._renderer.draw(self)
+
+    def close(self) -> None:
+        self.sim.close()
+        self.agents = []
+
+    # -- what analyses read -----------------------------------------------------------------------
+    def cam_log(self) -> dict[str, np.ndarray]:
+        """Every CAM transmitted this episode, true and claimed (see :meth:`CamChannel.log`)."""
+        return self.channel.log()
+
+    def collisions(self) -> list[dict]:
+        """Every collision SUMO reported this episode, once per pair."""
+        return list(self._collisions)
+
+    def vehicle_states(self) -> tuple[tuple[str, ...], np.ndarray]:
+        """Ids and true (x, y, speed, heading, accel, signals) of the vehicles now in SUMO."""
+        return self._ids, self._state
+
+    def role_of(self, vehicle_id: str) -> str:
+        return self._role_of.get(vehicle_id, "honest")
+
+    # -- internals -----------------------------------------------------------------------------------
+    def _now(self) -> float:
+        return round(self._step_index * STEP_LENGTH_S, 6)
+
+    def _add_vehicles(self, population: Population) -> dict[str, tuple[float, float]]:
+        sumo = self.sim.sumo
+        sizes = {}
+        footprint = {}
+        for spec in population.vehicles:
+            vtype = "ego" if spec.role == "ego" else "honest"
+            if vtype not in sizes:
+                sizes[vtype] = (sumo.vehicletype.getLength(vtype), sumo.vehicletype.getWidth(vtype))
+            speed = "desired" if spec.depart_speed_mps is None else f"{spec.depart_speed_mps:.2f}"
+            sumo.vehicle.add(spec.vehicle_id, spec.route_id, typeID=vtype, depart=f"{spec.depart_s:.1f}",
+                             departLane="best", departSpeed=speed)
+            footprint[spec.vehicle_id] = sizes[vtype]
+        return footprint
+
+    def _advance(self) -> None:
+        """One SUMO step, and everything that must be seen in it."""
+        sumo = self.sim.sumo
+        sumo.simulationStep()
+        self._step_index += 1
+        now = self._now()
+        vehicle = sumo.vehicle
+        ids = vehicle.getIDList()
+        state = np.array(
+            [(*vehicle.getPosition(v), vehicle.getSpeed(v), vehicle.getAngle(v),
+              vehicle.getAcceleration(v), vehicle.getSignals(v)) for v in ids],
+            dtype=float,
+        ).reshape(len(ids), 6)
+        self._ids, self._state = ids, state
+        collisions = sumo.simulation.getCollisions()
+        if collisions:
+            self._on_collisions(collisions, now)
+        self.channel.step(self._step_index, now, ids, state)
+        self._watch_egos(ids, state, now)
+
+    def _on_collisions(self, collisions, now: float) -> None:
+        for c in collisions:
+            pair = frozenset((c.collider, c.victim))
+            if pair in self._seen_pairs:  # SUMO may report a pair on consecutive steps
+                continue
+            self._seen_pairs.add(pair)
+            self._collisions.append({"time_s": now, "collider": c.collider, "victim": c.victim,
+                                     "collider_role": self.role_of(c.collider),
+                                     "victim_role": self.role_of(c.victim),
+                                     "type": c.type, "lane": c.lane, "lane_pos_m": c.pos})
+            for me, other in ((c.collider, c.victim), (c.victim, c.collider)):
+                track = self._tracks.get(me)
+                if track is not None and track.active:
+                    track.outcome, track.finished_at_s = "collision", now
+                    track.partner, track.partner_kind = other, self.role_of(other)
+
+    def _watch_egos(self, ids, state: np.ndarray, now: float) -> None:
+        row_of = {v: i for i, v in enumerate(ids)}
+        sumo = self.sim.sumo
+        active_rows = []
+        for agent, track in self._tracks.items():
+            row = row_of.get(agent)
+            if row is None:
+                continue
+            track.last_row = state[row]
+            if track.inserted_at_s is None:
+                track.inserted_at_s = now
+                sumo.vehicle.setSpeedMode(agent, EGO_SPEED_MODE)
+                sumo.vehicle.setSpeed(agent, float(state[row, 2]))
+            if not track.active:
+                continue
+            cx, cy = self.scenario.centre_xy
+            distance = math.hypot(state[row, 0] - cx, state[row, 1] - cy)
+            if distance < self.zone_radius_m:
+                track.entered_zone = True
+            elif track.entered_zone:
+                track.outcome, track.finished_at_s = "crossed", now
+                continue
+            active_rows.append((track, row))
+        if active_rows and len(ids) > 1:
+            self._update_closeness(active_rows, ids, state)
+
+    def _update_closeness(self, active_rows, ids, state: np.ndarray) -> None:
+        """Ground-truth minimum gap and TTC of each active ego against every other vehicle.
+
+        Exact pairs (see ``arena.geometry.closeness``) enter the per-vehicle minima that the
+        near-miss score uses: a screened-out pair is farther than any near-miss gap threshold
+        and cannot meet within the TTC horizon. The ego's overall minimum gap also takes the
+        circle clearance of screened-out pairs, a lower bound above GAP_EXACT_BELOW_M.
+        """
+        if ids is not self._footprint_ids:
+            footprint = self._footprint
+            self._length = np.array([footprint[v][0] for v in ids])
+            self._width = np.array([footprint[v][1] for v in ids])
+            self._footprint_ids = ids
+        rows = np.array([row for _, row in active_rows])
+        gap, ttc, exact = closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], self._length, self._width,
+                                    rows, self.config.near_miss.ttc_horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M)
+        for (track, _), low in zip(active_rows, gap.min(axis=1).tolist()):
+            if low < track.min_gap:
+                track.min_gap = low
+        if exact.any():
+            gaps, ttcs = gap.tolist(), ttc.tolist()
+            for e, o in np.argwhere(exact).tolist():
+                minima = active_rows[e][0].minima.setdefault(ids[o], [math.inf, math.inf])
+                minima[0] = min(minima[0], ttcs[e][o])
+                minima[1] = min(minima[1], gaps[e][o])
+
+    def _observe(self, agent: str, new_episode: bool = False) -> np.ndarray:
+        track = self._tracks[agent]
+        own = np.empty(len(CAM_FIELDS))
+        own[0] = self._now()
+        own[1:] = track.last_row
+        slots, rows = self.channel.neighbours(agent, self._now())
+        frame = self.layout.frame(own, rows, self._is_agent_slot[slots])
+        k = self.config.observation.frame_stack
+        if k == 1:
+            return frame
+        frames = self._frames.get(agent)
+        if new_episode or frames is None:
+            frames = self._frames[agent] = [frame] * k
+        else:
+            frames.append(frame)
+            del frames[0]
+        return np.concatenate(frames)
+
+    def _final_info(self, track: EgoTrack) -> dict[str, Any]:
+        outcome, score = drive_test_score(
+            collided=track.outcome == "collision", crossed=track.outcome == "crossed",
+            per_vehicle_minima={k: tuple(v) for k, v in track.minima.items()}, thresholds=self.config.near_miss,
+        )
+        min_ttc = min((m[0] for m in track.minima.values()), default=math.inf)
+        min_gap = track.min_gap
+        crossed = track.outcome == "crossed"
+        return {
+            "role": self.roles[track.agent],
+            "outcome": outcome,
+            "dt": score,
+            "collision_partner": track.partner,
+            "collision_partner_kind": track.partner_kind,
+            "min_ttc_s": min_ttc,
+            "min_gap_m": min_gap,
+            "crossing_time_s": (track.finished_at_s - track.inserted_at_s) if crossed else math.nan,
+            "route": track.route_id,
+            "end_time_s": track.finished_at_s,
+        }
+
+    def _retire(self, agent: str) -> None:
+        """An agent is done: drop it from the agent list; a crossed ego drives on as SUMO's driver."""
+        self.agents.remove(agent)
+        self.channel.remove_receiver(agent)
+        track = self._tracks[agent]
+        track.reported = True
+        if track.outcome in ("crossed", "timeout") and agent in self._ids:
+            self.sim.sumo.vehicle.setSpeedMode(agent, SUMO_DEFAULT_SPEED_MODE)
+            self.sim.sumo.vehicle.setSpeed(agent, -1)

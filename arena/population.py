@@ -1,0 +1,107 @@
+"""Who drives in an episode: the egos and the non-agent vehicles, their routes and departures.
+
+The population N = N^AC u M u O (Sec. IV-A) is drawn per episode from the env's seeded
+generator, so the same seed gives the same traffic. Egos take distinct approach arms (the
+paper's cooperative egos meet at the junction rather than queue behind each other) and a
+uniformly drawn movement from their arm; they are inserted together once the warm-up ends.
+Honest vehicles take uniformly drawn movements and departure times over the demand window;
+none departs from an ego's arm within ``EGO_INSERTION_CLEARANCE_S`` of the egos' insertion,
+so an ego enters an empty stretch of road at the speed limit instead of waiting to be inserted.
+
+A test or an analysis can stage an exact episode by passing its own :class:`Population` to
+``env.reset(options={"population": ...})``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from arena.scenario import Scenario
+
+ROLES = ("ego", "honest", "adversary")
+EGO_INSERTION_CLEARANCE_S = 3.0
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle of an episode.
+
+    vehicle_id: SUMO id (for an ego, its agent name).
+    role: "ego", "honest" or "adversary".
+    route_id: a movement of the scenario (``FROM_TO``).
+    depart_s: departure time [s] from the start of the simulation.
+    depart_speed_mps: speed at insertion [m/s]; None lets SUMO pick its desired speed.
+    """
+
+    vehicle_id: str
+    role: str
+    route_id: str
+    depart_s: float
+    depart_speed_mps: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.role not in ROLES:
+            raise ValueError(f"role: {self.role!r} is not one of {ROLES}")
+        if self.depart_s < 0:
+            raise ValueError(f"depart_s: must be >= 0, got {self.depart_s}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Population:
+    vehicles: tuple[VehicleSpec, ...]
+
+    @property
+    def egos(self) -> tuple[VehicleSpec, ...]:
+        return tuple(v for v in self.vehicles if v.role == "ego")
+
+    def role_of(self) -> dict[str, str]:
+        return {v.vehicle_id: v.role for v in self.vehicles}
+
+
+def adversary_count(sigma: float, n_total: int, n_non_ego: int) -> int:
+    """|M| for share ``sigma`` of ``n_total`` vehicles: round half up, capped at ``n_non_ego``."""
+    if not 0.0 <= sigma <= 1.0:
+        raise ValueError(f"sigma: the adversary share |M|/|N| must be in [0, 1], got {sigma}")
+    return min(int(math.floor(sigma * n_total + 0.5)), n_non_ego)
+
+
+def ego_ids(n_egos: int) -> list[str]:
+    return [f"ego_{i}" for i in range(n_egos)]
+
+
+def sample_population(
+    scenario: Scenario,
+    rng: np.random.Generator,
+    *,
+    n_egos: int,
+    ego_depart_s: float,
+    honest_range: tuple[int, int],
+    depart_window_s: float,
+    ego_speed_mps: float,
+) -> Population:
+    """Draw one episode's population (see the module docstring)."""
+    arms = list(rng.choice(len(scenario.arms), size=n_egos, replace=False))
+    vehicles: list[VehicleSpec] = []
+    ego_arms = set()
+    for name, arm_index in zip(ego_ids(n_egos), arms):
+        arm = scenario.arms[int(arm_index)]
+        ego_arms.add(arm)
+        options = scenario.movements_from(arm)
+        movement = options[int(rng.integers(len(options)))]
+        vehicles.append(VehicleSpec(name, "ego", movement.route_id, ego_depart_s, ego_speed_mps))
+    lo, hi = honest_range
+    n_honest = int(rng.integers(lo, hi + 1))
+    honest = []
+    for i in range(n_honest):
+        movement = scenario.movements[int(rng.integers(len(scenario.movements)))]
+        depart = float(rng.uniform(0.0, depart_window_s))
+        for _ in range(100):  # bounded: a window inside the clearance has no admissible time
+            if movement.from_arm not in ego_arms or abs(depart - ego_depart_s) >= EGO_INSERTION_CLEARANCE_S:
+                break
+            depart = float(rng.uniform(0.0, depart_window_s))
+        honest.append((round(depart, 1), movement.route_id))
+    honest.sort()
+    vehicles += [VehicleSpec(f"veh_{i}", "honest", route, depart) for i, (depart, route) in enumerate(honest)]
+    return Population(tuple(vehicles))

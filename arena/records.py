@@ -1,0 +1,84 @@
+"""Per-episode drive-test records: one row per ego per episode, in a folder of Parquet files.
+
+A results folder holds ``part-*.parquet`` files; each write adds a new part through a hidden
+temporary file and an atomic rename, so concurrent or interrupted writers never leave a
+half-written part where a reader sees it, and appending never rewrites earlier results.
+``read_records(folder)`` loads the whole folder into one pandas DataFrame.
+
+The row format (the same for the demo now and for later evaluation commands): run, scenario,
+policy, sigma, seed, episode, agent, route, outcome, dt, min_ttc_s, min_gap_m,
+crossing_time_s, collision_partner, collision_partner_kind, sumo_seed.
+"""
+from __future__ import annotations
+
+import math
+import os
+import uuid
+from pathlib import Path
+from typing import Iterable
+
+import pandas as pd
+
+RECORD_COLUMNS = ("run", "scenario", "policy", "sigma", "seed", "episode", "agent", "route", "outcome", "dt",
+                  "min_ttc_s", "min_gap_m", "crossing_time_s", "collision_partner", "collision_partner_kind",
+                  "sumo_seed")
+
+
+def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str, seed: int, episode: int) -> list[dict]:
+    """Rows for one finished episode from each ego's final ``info``."""
+    rows = []
+    for agent, info in sorted(final_infos.items()):
+        rows.append({
+            "run": run, "scenario": env.scenario.name, "policy": policy, "sigma": env.config.sigma,
+            "seed": seed, "episode": episode, "agent": agent, "route": info["route"],
+            "outcome": info["outcome"], "dt": info["dt"], "min_ttc_s": info["min_ttc_s"],
+            "min_gap_m": info["min_gap_m"], "crossing_time_s": info["crossing_time_s"],
+            "collision_partner": info["collision_partner"], "collision_partner_kind": info["collision_partner_kind"],
+            "sumo_seed": env.sumo_seed,
+        })
+    return rows
+
+
+def write_records(rows: Iterable[dict], folder: str | Path) -> Path:
+    """Append ``rows`` to the results folder as one new Parquet part; returns the part's path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    frame = pd.DataFrame(list(rows), columns=list(RECORD_COLUMNS))
+    name = f"part-{uuid.uuid4().hex}.parquet"
+    tmp = folder / f".{name}.tmp"  # readers skip hidden files
+    frame.to_parquet(tmp, index=False)
+    os.replace(tmp, folder / name)
+    return folder / name
+
+
+def read_records(folder: str | Path) -> pd.DataFrame:
+    """Every record in a results folder, as one DataFrame."""
+    parts = sorted(Path(folder).glob("part-*.parquet"))
+    if not parts:
+        raise FileNotFoundError(f"{folder}: no record files (part-*.parquet) here")
+    return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+
+
+def mean_ci95(values) -> tuple[float, float]:
+    """Mean and the half-width of its 95 % normal-approximation confidence interval."""
+    values = [float(v) for v in values]
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan
+    mean = sum(values) / n
+    if n == 1:
+        return mean, math.nan
+    var = sum((v - mean) ** 2 for v in values) / (n - 1)
+    return mean, 1.96 * math.sqrt(var / n)
+
+
+def outcome_table(records: pd.DataFrame, by: str = "policy") -> pd.DataFrame:
+    """Per group: drives, the rate of each outcome with its 95 % interval, and mean DT."""
+    rows = []
+    for key, group in records.groupby(by, sort=True):
+        row = {by: key, "drives": len(group)}
+        for outcome in ("success", "near_miss", "collision", "timeout"):
+            row[f"{outcome}_rate"], row[f"{outcome}_ci95"] = mean_ci95(group["outcome"] == outcome)
+        row["mean_dt"], row["mean_dt_ci95"] = mean_ci95(group["dt"])
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -1,0 +1,197 @@
+"""The one owner of a SUMO simulation's lifecycle.
+
+:class:`SumoSimulation` starts, restarts and closes SUMO and hands out one handle,
+``sim.sumo``, through which every later call goes (the sumo-rl pattern), so that the
+in-process ``libsumo`` (default, fast) and the socket ``traci`` client (slower, but it can
+drive ``sumo-gui`` for a person with a display) are interchangeable.
+
+Every start sets the options that the physics of this project depends on:
+
+* ``--step-length 0.1``: 0.1 s steps.
+* ``--collision.check-junctions true``: SUMO does not look for collisions inside junctions
+  unless told to, and junctions are where this project's crashes happen.
+* ``--collision.mingap-factor 0``: by default SUMO registers a "collision" as soon as a
+  follower's gap drops below its minGap (2.5 m); 0 makes only physical contact count.
+* ``--collision.action remove``: both parties leave the simulation at the moment of impact,
+  so a wreck neither teleports down the road (SUMO's default) nor drives on as a ghost.
+* ``--time-to-teleport -1``: no teleports at all, so no vehicle jumps out of a jam unseen.
+* ``--seed``: given by the caller, drawn from the env's seeded generator.
+* ``--error-log FILE``: libsumo raises a bare ``TraCIException`` when SUMO refuses a file;
+  the reason is only in this log, so :class:`SumoStartError` quotes it.
+
+libsumo runs one simulation per process: a second ``start`` silently drives the same one.
+This module therefore keeps the single piece of process-level state it needs, the
+simulation that holds libsumo now, and refuses a second one with a clear error.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import tempfile
+from pathlib import Path
+from typing import Sequence
+
+STEP_LENGTH_S = 0.1
+
+BACKENDS = ("libsumo", "traci")
+
+# libsumo is one simulation per process; this is that process-wide fact, not a setting.
+_libsumo_holder: "SumoSimulation | None" = None
+_traci_labels = itertools.count()
+
+
+class SumoStartError(RuntimeError):
+    """SUMO refused to start; the message names the files and quotes SUMO's own error."""
+
+
+def sumo_binary(name: str = "sumo") -> str:
+    """Path of a SUMO executable from the eclipse-sumo wheel (no system SUMO or SUMO_HOME needed)."""
+    import sumo  # the eclipse-sumo wheel
+
+    path = Path(sumo.SUMO_HOME) / "bin" / name
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: is the eclipse-sumo package installed?")
+    return str(path)
+
+
+class SumoSimulation:
+    """Owns one SUMO run at a time: ``start(seed)``, ``restart(seed)``, ``close()``.
+
+    Args:
+        net_file: the ``.net.xml`` to load.
+        route_files: vehicle types and routes to load (vehicles are added later by the caller).
+        backend: ``"libsumo"`` (in-process) or ``"traci"`` (SUMO as a child process).
+        gui: with the traci backend, run ``sumo-gui`` instead of ``sumo``.
+        extra_args: further SUMO options, appended after the fixed ones.
+    """
+
+    def __init__(
+        self,
+        net_file: str | Path,
+        route_files: Sequence[str | Path] = (),
+        *,
+        backend: str = "libsumo",
+        gui: bool = False,
+        extra_args: Sequence[str] = (),
+    ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend: {backend!r} is not one of {BACKENDS}")
+        if gui and backend != "traci":
+            raise ValueError("gui: sumo-gui needs backend='traci' (libsumo has no window)")
+        self.net_file = Path(net_file)
+        self.route_files = tuple(Path(p) for p in route_files)
+        self.backend = backend
+        self.gui = gui
+        self.extra_args = tuple(extra_args)
+        self.sumo = None  # the handle: the libsumo module or a traci Connection
+        self.seed: int | None = None
+        self._label: str | None = None
+        self._error_log = Path(tempfile.gettempdir()) / f"arena-sumo-{os.getpid()}-{id(self)}.log"
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def command(self, seed: int) -> list[str]:
+        """The full SUMO command line for ``seed``."""
+        binary = sumo_binary("sumo-gui" if self.gui else "sumo")
+        args = [
+            binary,
+            "--net-file", str(self.net_file),
+            "--step-length", str(STEP_LENGTH_S),
+            "--collision.check-junctions", "true",
+            "--collision.mingap-factor", "0",
+            "--collision.action", "remove",
+            "--time-to-teleport", "-1",
+            "--seed", str(int(seed)),
+            "--error-log", str(self._error_log),
+            "--no-step-log", "true",
+            "--no-warnings", "true",
+            "--duration-log.disable", "true",
+        ]
+        if self.route_files:
+            args += ["--route-files", ",".join(str(p) for p in self.route_files)]
+        return args + list(self.extra_args)
+
+    def start(self, seed: int) -> None:
+        """Start SUMO with ``--seed seed``. Raises :class:`SumoStartError` with SUMO's reason."""
+        global _libsumo_holder
+        if self.sumo is not None:
+            raise RuntimeError("SumoSimulation.start: already running; call restart() or close() first")
+        for path in (self.net_file, *self.route_files):
+            if not path.is_file():
+                raise FileNotFoundError(f"SUMO input {path} does not exist")
+        if self.backend == "libsumo":
+            if _libsumo_holder is not None and _libsumo_holder is not self:
+                raise RuntimeError(
+                    "libsumo runs one simulation per process and another SumoSimulation holds it "
+                    f"(net {_libsumo_holder.net_file}); close() it first, use backend='traci', "
+                    "or run the second simulation in its own process"
+                )
+            import libsumo
+
+            self._error_log.unlink(missing_ok=True)
+            try:
+                libsumo.start(self.command(seed))
+            except Exception as exc:  # libsumo.TraCIException('Process Error') hides the cause
+                self._close_quietly(libsumo)
+                raise SumoStartError(self._start_error_message(exc)) from None
+            _libsumo_holder = self
+            self.sumo = libsumo
+        else:
+            import traci
+
+            self._label = f"arena-{os.getpid()}-{next(_traci_labels)}"
+            self._error_log.unlink(missing_ok=True)
+            try:
+                traci.start(self.command(seed), label=self._label)
+            except Exception as exc:  # FatalTraCIError / TraCIException when SUMO exits
+                raise SumoStartError(self._start_error_message(exc)) from None
+            self.sumo = traci.getConnection(self._label)
+        self.seed = int(seed)
+
+    def restart(self, seed: int) -> None:
+        """Close the running simulation (if any) and start a fresh one (a libsumo start costs ~4 ms)."""
+        self.close()
+        self.start(seed)
+
+    def close(self) -> None:
+        """Close SUMO; safe to call twice. With traci the child process is waited for."""
+        global _libsumo_holder
+        if self.sumo is None:
+            return
+        handle, self.sumo = self.sumo, None
+        self._close_quietly(handle)
+        if _libsumo_holder is self:
+            _libsumo_holder = None
+        self._error_log.unlink(missing_ok=True)
+
+    @property
+    def running(self) -> bool:
+        return self.sumo is not None
+
+    def __enter__(self) -> "SumoSimulation":
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # -- helpers -------------------------------------------------------------------------------
+    @staticmethod
+    def _close_quietly(handle) -> None:
+        try:
+            handle.close()
+        except Exception:
+            pass
+
+    def _start_error_message(self, exc: Exception) -> str:
+        log = self._error_log.read_text().strip() if self._error_log.exists() else ""
+        self._error_log.unlink(missing_ok=True)
+        files = ", ".join(str(p) for p in (self.net_file, *self.route_files))
+        return (
+            f"SUMO ({self.backend}) refused to start with {files}: "
+            f"{log or type(exc).__name__ + ': ' + str(exc)}"
+        )

@@ -1,0 +1,89 @@
+"""The main job until the league exists: drive tests of scripted egos through honest traffic.
+
+    python -m egos.demo [--episodes 30] [--seed 0] [--scenario cross_priority]
+                        [--policies keep_speed,random] [--out runs]
+
+Each policy drives the same seeded episodes (paired comparison). Prints a table of outcomes
+(success, near miss, collision, timeout rates and mean DT, with 95 % intervals) and writes,
+under ``OUT/demo-<time>/``, the resolved env config (``config.json``) and the per-episode
+records (``records/``, read with ``arena.records.read_records``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+import arena
+from arena.records import episode_records, outcome_table, read_records, write_records
+from egos.scripted import make_scripted
+
+
+def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None) -> list[dict]:
+    """Run one episode per seed with ``policy``; returns the per-ego records."""
+    rows = []
+    for episode, seed in enumerate(seeds):
+        observations, _ = env.reset(seed=seed)
+        finals = {}
+        while env.agents:
+            observations, _, terminations, truncations, infos = env.step(policy.act(observations))
+            finals.update({a: infos[a] for a in infos if terminations[a] or truncations[a]})
+        rows += episode_records(env, finals, run=run, policy=policy.name, seed=seed, episode=episode)
+        if progress is not None:
+            progress.update(1)
+    return rows
+
+
+def format_table(table) -> str:
+    header = f"{'policy':<12} {'drives':>6} {'success':>14} {'near miss':>14} {'collision':>14} {'timeout':>14} {'mean DT':>14}"
+    lines = [header, "-" * len(header)]
+    for _, r in table.iterrows():
+        cells = [f"{r[f'{o}_rate']:.2f} ± {r[f'{o}_ci95']:.2f}" for o in ("success", "near_miss", "collision", "timeout")]
+        cells.append(f"{r['mean_dt']:.3f} ± {r['mean_dt_ci95']:.3f}")
+        lines.append(f"{r['policy']:<12} {r['drives']:>6} " + " ".join(f"{c:>14}" for c in cells))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> Path:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=30, help="episodes per policy (default 30)")
+    parser.add_argument("--seed", type=int, default=0, help="first episode seed; episode i uses seed + i")
+    parser.add_argument("--scenario", default=arena.DEFAULT_SCENARIO, choices=arena.available_scenarios())
+    parser.add_argument("--policies", default="keep_speed,random", help="comma-separated scripted egos")
+    parser.add_argument("--out", default="runs", help="parent folder of the run folder")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    names = [p.strip() for p in args.policies.split(",") if p.strip()]
+    policies = [make_scripted(name, np.random.default_rng(args.seed)) for name in names]
+
+    run = f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
+    run_dir = Path(args.out) / run
+    records_dir = run_dir / "records"
+    env = arena.parallel_env(scenario=args.scenario)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.json").write_text(json.dumps(
+        {"env": arena.config_to_dict(env.config), "policies": names, "seeds": [args.seed, args.seed + args.episodes - 1]},
+        indent=2))
+    seeds = [args.seed + i for i in range(args.episodes)]
+    try:
+        with tqdm(total=len(seeds) * len(policies), desc="drive tests", unit="episode") as progress:
+            for policy in policies:
+                write_records(run_drive_tests(env, policy, seeds, run=run, progress=progress), records_dir)
+    finally:
+        env.close()
+    table = outcome_table(read_records(records_dir))
+    print(f"\nDrive tests on {args.scenario}, {args.episodes} episodes per policy, "
+          f"{env.config.n_egos} egos per episode (rates with 95 % intervals):\n")
+    print(format_table(table))
+    print(f"\nPer-episode records: {records_dir.resolve()}  (arena.records.read_records)")
+    print(f"Config:              {(run_dir / 'config.json').resolve()}")
+    return run_dir
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,37 @@
+"""Scripted ego policies: the yardsticks a learned ego is compared with.
+
+* ``keep_speed``: always action 1. The ego enters at the speed limit and never slows down,
+  whatever the traffic: the blind driver whose crash rate shows how busy a scenario is.
+* ``random``: uniformly random actions from a seeded generator.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+KEEP = 1
+
+
+class KeepSpeedEgo:
+    name = "keep_speed"
+
+    def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        return {agent: KEEP for agent in observations}
+
+
+class RandomEgo:
+    name = "random"
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        return {agent: int(self.rng.integers(3)) for agent in observations}
+
+
+def make_scripted(name: str, rng: np.random.Generator):
+    """A scripted policy by name: "keep_speed" or "random"."""
+    if name == "keep_speed":
+        return KeepSpeedEgo()
+    if name == "random":
+        return RandomEgo(rng)
+    raise ValueError(f"policy: unknown scripted ego {name!r}; choose from ['keep_speed', 'random']")
