@@ -94,28 +94,28 @@ class CamChannel:
         self._receiver_row.pop(receiver, None)
 
     # -- the per-step work ----------------------------------------------------------------------
-    def step(self, step_index: int, time_s: float, ids: Sequence[str], state: np.ndarray) -> None:
+    def step(self, step_index: int, time_s: float, ids: Sequence[str], slots: np.ndarray, state: np.ndarray) -> None:
         """Transmit and deliver one step's CAMs.
 
         Args:
             step_index: the simulation step number (for the send schedule and latency).
             time_s: simulation time of the step [s].
             ids: vehicle ids, in the row order of ``state``.
+            slots: each vehicle's index in the ``vehicle_ids`` given to :meth:`reset`.
             state: (n, 6) true x, y [m], speed [m/s], heading [deg], accel [m/s^2], signals.
         """
         if len(ids) == 0:
             self._deliver_due(step_index)
             return
-        if ids != self._ids:  # the vehicle set changed: refresh the id -> row and id -> slot maps
+        if ids != self._ids:  # the vehicle set changed: refresh the id -> row map
             self._ids = ids
             self._row_of = {v: i for i, v in enumerate(ids)}
-            self._slots = np.array([self._slot[v] for v in ids])
         if self.period_steps == 1:
-            senders, sender_slots, rows = ids, self._slots, state
+            senders, sender_slots, rows = ids, slots, state
         else:
             mask = np.fromiter((self._send_now(v, step_index) for v in ids), bool, len(ids))
             senders = [v for v, m in zip(ids, mask) if m]
-            sender_slots, rows = self._slots[mask], state[mask]
+            sender_slots, rows = slots[mask], state[mask]
         if len(senders):
             true_cams = np.empty((len(senders), len(CAM_FIELDS)))
             true_cams[:, TIME] = time_s

@@ -32,7 +32,7 @@ from pettingzoo import ParallelEnv
 
 from arena.cam import CAM_FIELDS, CamChannel
 from arena.config import ConfigError, EnvConfig
-from arena.geometry import closeness
+from arena.geometry import PathHistory
 from arena.observation import ObservationLayout
 from arena.population import Population, adversary_count, ego_ids, sample_population
 from arena.scenario import load_scenario
@@ -148,7 +148,9 @@ class IntersectionEnv(ParallelEnv):
         self.sumo_seed = sumo_seed
         self.sim.restart(sumo_seed)
         self._role_of = population.role_of()
-        self._footprint = self._add_vehicles(population)
+        self._slot_of = {v.vehicle_id: i for i, v in enumerate(population.vehicles)}
+        self._length_of_slot, self._width_of_slot = self._add_vehicles(population)
+        self._paths = PathHistory(len(population.vehicles))
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
         self._is_agent_slot = np.array([v.vehicle_id in self.roles for v in population.vehicles])
         self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id) for v in population.egos}
@@ -158,7 +160,7 @@ class IntersectionEnv(ParallelEnv):
         self._ids: tuple[str, ...] = ()
         self._state = np.zeros((0, 6))
         self._frames: dict[str, list[np.ndarray]] = {}
-        self._footprint_ids = None
+        self._slots = np.zeros(0, dtype=np.int64)
 
         ego_depart = max(v.depart_s for v in population.egos)
         deadline = int(round((ego_depart + MAX_INSERTION_WAIT_S) / STEP_LENGTH_S))
@@ -248,10 +250,11 @@ class IntersectionEnv(ParallelEnv):
     def _now(self) -> float:
         return round(self._step_index * STEP_LENGTH_S, 6)
 
-    def _add_vehicles(self, population: Population) -> dict[str, tuple[float, float]]:
+    def _add_vehicles(self, population: Population) -> tuple[np.ndarray, np.ndarray]:
+        """Add every vehicle to SUMO; returns their lengths and widths [m] in population order."""
         sumo = self.sim.sumo
         sizes = {}
-        footprint = {}
+        lengths, widths = [], []
         for spec in population.vehicles:
             vtype = "ego" if spec.role == "ego" else "honest"
             if vtype not in sizes:
@@ -259,8 +262,9 @@ class IntersectionEnv(ParallelEnv):
             speed = "desired" if spec.depart_speed_mps is None else f"{spec.depart_speed_mps:.2f}"
             sumo.vehicle.add(spec.vehicle_id, spec.route_id, typeID=vtype, depart=f"{spec.depart_s:.1f}",
                              departLane="best", departSpeed=speed)
-            footprint[spec.vehicle_id] = sizes[vtype]
-        return footprint
+            lengths.append(sizes[vtype][0])
+            widths.append(sizes[vtype][1])
+        return np.array(lengths), np.array(widths)
 
     def _advance(self) -> None:
         """One SUMO step, and everything that must be seen in it."""
@@ -275,11 +279,15 @@ class IntersectionEnv(ParallelEnv):
               vehicle.getAcceleration(v), vehicle.getSignals(v)) for v in ids],
             dtype=float,
         ).reshape(len(ids), 6)
+        if ids != self._ids:  # the vehicle set changed
+            self._slots = np.array([self._slot_of[v] for v in ids], dtype=np.int64)
+            self._lengths, self._widths = self._length_of_slot[self._slots], self._width_of_slot[self._slots]
         self._ids, self._state = ids, state
+        self._paths.update(self._slots, state, STEP_LENGTH_S)
         collisions = sumo.simulation.getCollisions()
         if collisions:
             self._on_collisions(collisions, now)
-        self.channel.step(self._step_index, now, ids, state)
+        self.channel.step(self._step_index, now, ids, self._slots, state)
         self._watch_egos(ids, state, now)
 
     def _on_collisions(self, collisions, now: float) -> None:
@@ -332,14 +340,10 @@ class IntersectionEnv(ParallelEnv):
         and cannot meet within the TTC horizon. The ego's overall minimum gap also takes the
         circle clearance of screened-out pairs, a lower bound above GAP_EXACT_BELOW_M.
         """
-        if ids is not self._footprint_ids:
-            footprint = self._footprint
-            self._length = np.array([footprint[v][0] for v in ids])
-            self._width = np.array([footprint[v][1] for v in ids])
-            self._footprint_ids = ids
         rows = np.array([row for _, row in active_rows])
-        gap, ttc, exact = closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], self._length, self._width,
-                                    rows, self.config.near_miss.ttc_horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M)
+        gap, ttc, exact = self._paths.closeness(self._slots, state, self._lengths, self._widths, rows,
+                                                self.config.near_miss.ttc_horizon_s, STEP_LENGTH_S,
+                                                GAP_EXACT_BELOW_M)
         for (track, _), low in zip(active_rows, gap.min(axis=1).tolist()):
             if low < track.min_gap:
                 track.min_gap = low

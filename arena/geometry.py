@@ -1,22 +1,33 @@
 """Ground-truth closeness of vehicles: space gap and time-to-collision between footprints.
 
-A vehicle's footprint is the rectangle SUMO itself uses for junction collisions: ``length``
-along its heading, ``width`` across, its front bumper at SUMO's reported position. SUMO's
-angle is in degrees, clockwise from north, so the unit heading is (sin a, cos a).
+Footprint. SUMO checks junction collisions on a polygon built along the vehicle's centre line,
+from its front position to its back position *along the path it drives* (so a turning car
+bends with its lane instead of sticking out along its front heading). The same is built here:
 
-* gap: the Euclidean distance between two footprints (0 when they touch or overlap).
-* TTC: the first time t in (0, horizon] at which the footprints, moved on at their current
-  velocities, overlap; searched on a grid of ``resolution_s`` (the 0.1 s step), so it is
-  exact to that resolution for the constant-velocity model that defines TTC.
+* the front is SUMO's reported position (front bumper centre);
+* the back is the point ``length`` behind the front along the vehicle's own recent path
+  (:class:`PathHistory`, the front positions it drove through; before it has driven a full
+  length, the path is extended straight back along its heading, which is exact on the straight
+  approach lanes where vehicles are inserted; after a lane change the path restarts);
+* the polygon is SUMO's passenger shape: an octagon whose full-width sides span 10 % to 90 %
+  of the centre line, narrowing to 60 % of the width at the bumpers (chamfered corners).
 
-Every pair is first screened in closed form with the footprints' bounding circles (a circle
-through the corners holds the rectangle): their clearance is a lower bound of the gap and the
-footprints cannot touch before the circles meet. Only pairs whose circles are within
-``exact_below_m`` or could meet within the horizon get the exact rectangle computations.
+Measures, for a pair of footprints:
 
-These run every 0.1 s step for every ego against every vehicle, on arrays of ~20 vehicles,
-where numpy's per-call overhead would dominate; they are numba kernels (compiled on first
-use and cached on disk), plain loops that read like the maths.
+* gap: the distance between the polygons [m] (0 when they touch or overlap);
+* TTC: the first t in (0, horizon] at which the polygons, moved on at their current velocities
+  (speed along the front heading), overlap; searched on a ``resolution_s`` grid (the 0.1 s
+  step), so it is exact to that resolution for the constant-velocity model that defines TTC.
+
+Every pair is first screened in closed form with bounding circles (centred mid-way between
+front and back, radius half the length plus margin, which contains the polygon): the circle
+clearance is a lower bound of the gap and the polygons cannot touch before the circles meet.
+Only pairs whose circles are within ``exact_below_m`` or could meet within the horizon get the
+exact polygon computations.
+
+These run every 0.1 s step for every ego against every vehicle, on arrays of ~20 vehicles, where
+numpy's per-call overhead would dominate; they are numba kernels (compiled on first use and
+cached on disk), plain loops that read like the maths.
 """
 from __future__ import annotations
 
@@ -25,38 +36,55 @@ import math
 import numpy as np
 from numba import njit
 
+# SUMO's passenger shape: (fraction along front->back, fraction of width to the side).
+_SHAPE = np.array([(0.0, 0.3), (0.1, 0.5), (0.9, 0.5), (1.0, 0.3),
+                   (1.0, -0.3), (0.9, -0.5), (0.1, -0.5), (0.0, -0.3)])
+N_VERTICES = len(_SHAPE)
+PATH_SPACING_M = 0.25  # a path point is kept each time the front has moved this far
+PATH_POINTS = 64       # ring buffer length: 16 m of path at the spacing above
+LANE_CHANGE_JUMP_M = 1.0  # a step that moves the front this much more than its speed allows
+
 
 @njit(cache=True)
-def _corners(x, y, hx, hy, length, width, dx, dy, out):
-    """Corners (4, 2) of a footprint whose front bumper centre is (x, y), shifted by (dx, dy)."""
-    nx, ny = -hy * width / 2.0, hx * width / 2.0
-    bx, by = x - hx * length, y - hy * length
-    out[0, 0], out[0, 1] = x - nx + dx, y - ny + dy
-    out[1, 0], out[1, 1] = x + nx + dx, y + ny + dy
-    out[2, 0], out[2, 1] = bx + nx + dx, by + ny + dy
-    out[3, 0], out[3, 1] = bx - nx + dx, by - ny + dy
+def footprint(fx, fy, bx, by, width, dx, dy, out):
+    """Footprint polygon (8, 2) from front (fx, fy) and back (bx, by) [m], shifted by (dx, dy)."""
+    ax, ay = bx - fx, by - fy
+    norm = math.hypot(ax, ay)
+    if norm < 1e-9:
+        nx, ny = 0.0, 0.0
+    else:
+        nx, ny = ay / norm, -ax / norm
+    for k in range(N_VERTICES):
+        along, side = _SHAPE[k, 0], _SHAPE[k, 1]
+        out[k, 0] = fx + along * ax + side * width * nx + dx
+        out[k, 1] = fy + along * ay + side * width * ny + dy
 
 
 @njit(cache=True)
 def _separated_on_axes(a, b, source):
-    """True if an edge normal of rectangle ``source`` separates rectangles a and b."""
-    for k in range(2):
-        ax = source[k + 1, 0] - source[k, 0]
-        ay = source[k + 1, 1] - source[k, 1]
+    """True if an edge normal of convex polygon ``source`` separates polygons a and b."""
+    n = len(source)
+    for k in range(n):
+        m = (k + 1) % n
+        ax = -(source[m, 1] - source[k, 1])
+        ay = source[m, 0] - source[k, 0]
+        if ax == 0.0 and ay == 0.0:
+            continue
         amin, amax, bmin, bmax = np.inf, -np.inf, np.inf, -np.inf
-        for c in range(4):
-            pa = a[c, 0] * ax + a[c, 1] * ay
-            pb = b[c, 0] * ax + b[c, 1] * ay
-            amin, amax = min(amin, pa), max(amax, pa)
-            bmin, bmax = min(bmin, pb), max(bmax, pb)
+        for c in range(len(a)):
+            p = a[c, 0] * ax + a[c, 1] * ay
+            amin, amax = min(amin, p), max(amax, p)
+        for c in range(len(b)):
+            p = b[c, 0] * ax + b[c, 1] * ay
+            bmin, bmax = min(bmin, p), max(bmax, p)
         if amax < bmin or bmax < amin:
             return True
     return False
 
 
 @njit(cache=True)
-def rectangles_overlap(a, b):
-    """Separating-axis test for two rectangles given by corners (4, 2)."""
+def polygons_overlap(a, b):
+    """Separating-axis test for two convex polygons (n, 2)."""
     return not (_separated_on_axes(a, b, a) or _separated_on_axes(a, b, b))
 
 
@@ -69,26 +97,85 @@ def _point_segment(px, py, ax, ay, bx, by):
 
 
 @njit(cache=True)
-def rectangle_gap(a, b):
-    """Distance [m] between rectangles given by corners (4, 2); 0 where they overlap."""
-    if rectangles_overlap(a, b):
+def polygon_gap(a, b):
+    """Distance [m] between convex polygons (n, 2); 0 where they overlap."""
+    if polygons_overlap(a, b):
         return 0.0
     best = np.inf
-    for c in range(4):
-        for k in range(4):
-            m = (k + 1) % 4
+    na, nb = len(a), len(b)
+    for c in range(na):
+        for k in range(nb):
+            m = (k + 1) % nb
             best = min(best, _point_segment(a[c, 0], a[c, 1], b[k, 0], b[k, 1], b[m, 0], b[m, 1]))
+    for c in range(nb):
+        for k in range(na):
+            m = (k + 1) % na
             best = min(best, _point_segment(b[c, 0], b[c, 1], a[k, 0], a[k, 1], a[m, 0], a[m, 1]))
     return best
 
 
 @njit(cache=True)
-def closeness(x, y, speed, angle_deg, length, width, rows, horizon_s, resolution_s, exact_below_m):
+def update_paths(slots, x, y, speed, step_s, points, count, head):
+    """Append each vehicle's front position to its path ring buffer when it moved far enough.
+
+    Args:
+        slots: (n,) path slot of each vehicle; x, y [m], speed [m/s]: (n,) ground truth.
+        points: (slots, PATH_POINTS, 2) ring buffers; count, head: (slots,) fill and newest index.
+    """
+    for i in range(len(slots)):
+        s = slots[i]
+        if count[s] > 0:
+            h = head[s]
+            moved = math.hypot(x[i] - points[s, h, 0], y[i] - points[s, h, 1])
+            if moved > speed[i] * step_s + LANE_CHANGE_JUMP_M + PATH_SPACING_M:
+                count[s] = 0  # a lane change (or a teleport): the old path no longer leads here
+            elif moved < PATH_SPACING_M:
+                continue
+        h = (head[s] + 1) % PATH_POINTS
+        points[s, h, 0], points[s, h, 1] = x[i], y[i]
+        head[s] = h
+        count[s] = min(count[s] + 1, PATH_POINTS)
+
+
+@njit(cache=True)
+def back_point(slot, x, y, angle_deg, length, points, count, head):
+    """The back position [m] of one vehicle: ``length`` behind its front (x, y) along its path."""
+    remaining = length
+    px, py = x, y
+    k = 0
+    while k < count[slot]:
+        idx = (head[slot] - k + PATH_POINTS) % PATH_POINTS
+        qx, qy = points[slot, idx, 0], points[slot, idx, 1]
+        seg = math.hypot(qx - px, qy - py)
+        if seg >= remaining and seg > 0.0:
+            return px + (qx - px) * remaining / seg, py + (qy - py) * remaining / seg
+        remaining -= seg
+        px, py = qx, qy
+        k += 1
+    # The path is shorter than the vehicle: extend it straight back along the oldest heading
+    # known (the front's own heading when the path has fewer than two points).
+    if k >= 2:
+        idx0 = (head[slot] - (k - 1) + PATH_POINTS) % PATH_POINTS
+        idx1 = (head[slot] - (k - 2) + PATH_POINTS) % PATH_POINTS
+        dx = points[slot, idx0, 0] - points[slot, idx1, 0]
+        dy = points[slot, idx0, 1] - points[slot, idx1, 1]
+        norm = math.hypot(dx, dy)
+        dx, dy = dx / norm, dy / norm
+    else:
+        rad = math.radians(angle_deg)
+        dx, dy = -math.sin(rad), -math.cos(rad)
+    return px + dx * remaining, py + dy * remaining
+
+
+@njit(cache=True)
+def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head, rows,
+              horizon_s, resolution_s, exact_below_m):
     """Gap [m] and TTC [s] of vehicles ``rows`` (the egos) against every vehicle.
 
     Args:
-        x, y: front bumper centres [m]; speed [m/s]; angle_deg [deg, clockwise from north];
-            length, width [m]: per-vehicle arrays of shape (n,).
+        x, y: fronts [m]; speed [m/s]; angle_deg [deg, clockwise from north]; length, width [m]:
+            per-vehicle arrays of shape (n,).
+        slots, points, count, head: each vehicle's path slot and the :class:`PathHistory` arrays.
         rows: indices of the examined vehicles, shape (E,).
         horizon_s: TTC search horizon [s]; resolution_s: its time step [s].
         exact_below_m: pairs whose bounding circles are closer than this get an exact gap.
@@ -97,27 +184,29 @@ def closeness(x, y, speed, angle_deg, length, width, rows, horizon_s, resolution
         gap (E, n), ttc (E, n) and exact (E, n): for an exact pair the footprint gap and TTC
         (inf beyond the horizon); for a screened-out pair the circle clearance (a lower bound
         of its gap, at least ``exact_below_m``) and TTC inf. A vehicle against itself: inf, inf.
+        The screening circle is centred on the front with radius length + width / 2, which holds
+        the footprint however the vehicle bends; back positions are found only for exact pairs.
     """
     n, e_count = len(x), len(rows)
     gap = np.full((e_count, n), np.inf)
     ttc = np.full((e_count, n), np.inf)
     exact = np.zeros((e_count, n), dtype=np.bool_)
-    hx, hy = np.empty(n), np.empty(n)
-    cx, cy, radius = np.empty(n), np.empty(n), np.empty(n)
+    vx, vy = np.empty(n), np.empty(n)
+    radius = np.empty(n)
+    bx, by = np.full(n, np.nan), np.full(n, np.nan)
     for j in range(n):
         rad = math.radians(angle_deg[j])
-        hx[j], hy[j] = math.sin(rad), math.cos(rad)
-        cx[j], cy[j] = x[j] - hx[j] * length[j] / 2.0, y[j] - hy[j] * length[j] / 2.0
-        radius[j] = 0.5 * math.hypot(length[j], width[j])
-    ca, cb = np.empty((4, 2)), np.empty((4, 2))
+        vx[j], vy[j] = math.sin(rad) * speed[j], math.cos(rad) * speed[j]
+        radius[j] = length[j] + 0.5 * width[j]
+    pa, pb = np.empty((N_VERTICES, 2)), np.empty((N_VERTICES, 2))
     steps = int(round(horizon_s / resolution_s))
     for e in range(e_count):
         i = rows[e]
         for j in range(n):
             if j == i:
                 continue
-            dpx, dpy = cx[j] - cx[i], cy[j] - cy[i]
-            dvx, dvy = hx[j] * speed[j] - hx[i] * speed[i], hy[j] * speed[j] - hy[i] * speed[i]
+            dpx, dpy = x[j] - x[i], y[j] - y[i]
+            dvx, dvy = vx[j] - vx[i], vy[j] - vy[i]
             reach = radius[i] + radius[j]
             qa = dvx * dvx + dvy * dvy
             qb = 2.0 * (dpx * dvx + dpy * dvy)
@@ -134,9 +223,12 @@ def closeness(x, y, speed, angle_deg, length, width, rows, horizon_s, resolution
                 gap[e, j] = clearance
                 continue
             exact[e, j] = True
-            _corners(x[i], y[i], hx[i], hy[i], length[i], width[i], 0.0, 0.0, ca)
-            _corners(x[j], y[j], hx[j], hy[j], length[j], width[j], 0.0, 0.0, cb)
-            g = rectangle_gap(ca, cb)
+            for v in (i, j):
+                if math.isnan(bx[v]):
+                    bx[v], by[v] = back_point(slots[v], x[v], y[v], angle_deg[v], length[v], points, count, head)
+            footprint(x[i], y[i], bx[i], by[i], width[i], 0.0, 0.0, pa)
+            footprint(x[j], y[j], bx[j], by[j], width[j], 0.0, 0.0, pb)
+            g = polygon_gap(pa, pb)
             gap[e, j] = g
             if g <= 0.0:
                 ttc[e, j] = 0.0
@@ -144,21 +236,38 @@ def closeness(x, y, speed, angle_deg, length, width, rows, horizon_s, resolution
             first = max(1, int(math.floor(t_meet / resolution_s)))
             for k in range(first, steps + 1):
                 t = k * resolution_s
-                _corners(x[i], y[i], hx[i], hy[i], length[i], width[i], hx[i] * speed[i] * t, hy[i] * speed[i] * t, ca)
-                _corners(x[j], y[j], hx[j], hy[j], length[j], width[j], hx[j] * speed[j] * t, hy[j] * speed[j] * t, cb)
-                if rectangles_overlap(ca, cb):
+                footprint(x[i], y[i], bx[i], by[i], width[i], vx[i] * t, vy[i] * t, pa)
+                footprint(x[j], y[j], bx[j], by[j], width[j], vx[j] * t, vy[j] * t, pb)
+                if polygons_overlap(pa, pb):
                     ttc[e, j] = t
                     break
     return gap, ttc, exact
 
 
-def pair_gap_and_ttc(front_a, angle_a, speed_a, length_a, width_a, front_b, angle_b, speed_b, length_b, width_b,
-                     horizon_s: float = 3.0, resolution_s: float = 0.1) -> tuple[float, float]:
-    """Exact gap [m] and TTC [s] of one pair, for tests and analyses (the env uses :func:`closeness`)."""
-    gap, ttc, _ = closeness(
-        np.array([front_a[0], front_b[0]], float), np.array([front_a[1], front_b[1]], float),
-        np.array([speed_a, speed_b], float), np.array([angle_a, angle_b], float),
-        np.array([length_a, length_b], float), np.array([width_a, width_b], float),
-        np.array([0]), horizon_s, resolution_s, np.inf,
-    )
+class PathHistory:
+    """Each vehicle's recent front path, for its back position (one instance per episode)."""
+
+    def __init__(self, n_slots: int) -> None:
+        self.points = np.zeros((n_slots, PATH_POINTS, 2))
+        self.count = np.zeros(n_slots, dtype=np.int64)
+        self.head = np.zeros(n_slots, dtype=np.int64)
+
+    def update(self, slots: np.ndarray, state: np.ndarray, step_s: float) -> None:
+        """Record the fronts of ``state`` (n, >=3: x, y, speed) for the vehicles in ``slots``."""
+        update_paths(slots, state[:, 0], state[:, 1], state[:, 2], step_s, self.points, self.count, self.head)
+
+    def closeness(self, slots: np.ndarray, state: np.ndarray, length: np.ndarray, width: np.ndarray,
+                  rows: np.ndarray, horizon_s: float, resolution_s: float, exact_below_m: float):
+        """:func:`closeness` on a state array (n, >=4: x, y, speed, angle)."""
+        return closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], length, width, slots,
+                         self.points, self.count, self.head, rows, horizon_s, resolution_s, exact_below_m)
+
+
+def pair_gap_and_ttc(front_a, angle_a, speed_a, front_b, angle_b, speed_b, *, length=(5.0, 5.0),
+                     width=(1.8, 1.8), horizon_s: float = 3.0, resolution_s: float = 0.1) -> tuple[float, float]:
+    """Exact gap [m] and TTC [s] of two vehicles driving straight (no path yet), for tests and analyses."""
+    paths = PathHistory(2)
+    state = np.array([[front_a[0], front_a[1], speed_a, angle_a], [front_b[0], front_b[1], speed_b, angle_b]], float)
+    gap, ttc, _ = paths.closeness(np.arange(2), state, np.array(length, float), np.array(width, float),
+                                  np.array([0]), horizon_s, resolution_s, np.inf)
     return float(gap[0, 1]), float(ttc[0, 1])

@@ -1,12 +1,13 @@
 """Env throughput against a raw libsumo loop running the same simulation, in one run.
 
-    python benchmarks/env_throughput.py [--episodes 40] [--seed 0] [--json]
+    python benchmarks/env_throughput.py [--episodes 40] [--seed 0] [--rounds 3] [--json]
 
 For each episode the env runs with uniformly random actions on the default scenario
 (2 egos, 14-18 other vehicles). Then a raw libsumo loop replays the *same* simulation: the
 same SUMO seed, the same vehicles and departures, the same number of 0.1 s steps, with the
 minimal per-step reads (every vehicle's position and speed) and a ``setSpeed`` per ego every
-decision interval. Both include their SUMO starts. Printed: steps per second of each, the
+decision interval. Both include their SUMO starts. Env and raw runs alternate for ``--rounds``
+rounds and the fastest round of each is reported. Printed: steps per second of each, the
 cost ratio (env wall time per simulated second over the raw loop's) and simulated seconds per
 wall second; ``--json`` prints one JSON object with ``env_steps_per_s``, ``raw_steps_per_s``
 (SUMO steps per second of the raw loop), ``cost_ratio`` and ``sim_s_per_wall_s``.
@@ -69,13 +70,20 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved env/raw rounds; the best of each counts")
     parser.add_argument("--json", action="store_true", help="print one JSON object only")
     args = parser.parse_args(argv)
     env = arena.parallel_env(n_egos=2)
     seeds = [args.seed + i for i in range(args.episodes)]
     run_env(env, seeds[:2], np.random.default_rng(1))  # warm-up: imports and numba kernels
-    env_wall, env_steps, sumo_steps, replays = run_env(env, seeds, np.random.default_rng(args.seed))
-    raw_wall = run_raw(env, replays, env.steps_per_action)
+    # Interleaved rounds, best of each: this 2-core machine's background load swings single
+    # runs by up to 40 %, and the minimum is the least disturbed measurement of the same work.
+    env_walls, raw_walls = [], []
+    for _ in range(args.rounds):
+        env_wall, env_steps, sumo_steps, replays = run_env(env, seeds, np.random.default_rng(args.seed))
+        env_walls.append(env_wall)
+        raw_walls.append(run_raw(env, replays, env.steps_per_action))
+    env_wall, raw_wall = min(env_walls), min(raw_walls)
     env.close()
     sim_s = sumo_steps * STEP_LENGTH_S
     result = {
