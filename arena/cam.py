@@ -72,6 +72,7 @@ class CamChannel:
         self._latest = np.zeros((0, len(self._id_of_slot), len(CAM_FIELDS)))
         self._in_flight: collections.deque = collections.deque()
         self._log_senders: list[Sequence[str]] = []
+        self.last_sent: tuple = ((), np.zeros((0, len(CAM_FIELDS))), np.zeros((0, len(CAM_FIELDS))))
         self._log_true: list[np.ndarray] = []
         self._log_claimed: list[np.ndarray] = []
 
@@ -127,6 +128,7 @@ class CamChannel:
                     hook = self._hooks.get(sender)
                     if hook is not None:
                         claimed[i] = hook(true_cams[i].copy(), self.rng)
+            self.last_sent = (senders, true_cams, claimed)
             if self.record:
                 self._log_senders.append(senders)
                 self._log_true.append(true_cams)

@@ -114,6 +114,7 @@ class IntersectionEnv(ParallelEnv):
         self.np_random: np.random.Generator | None = None
         self.population: Population | None = None
         self._renderer = None
+        self._step_listeners: list = []
 
     # -- PettingZoo API --------------------------------------------------------------------------
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
@@ -134,8 +135,8 @@ class IntersectionEnv(ParallelEnv):
         rng = self.np_random
         options = dict(options or {})
         unknown = set(options) - {"population"}
-        if unknown:
-            raise ConfigError(f"reset options: unknown key(s) {sorted(unknown)}; known: ['population']")
+        if unknown:  # PettingZoo's API test passes arbitrary options: warn rather than refuse
+            gymnasium.logger.warn(f"reset options: ignoring unknown key(s) {sorted(unknown)}; known: ['population']")
         sumo_seed = int(rng.integers(0, 2**31 - 1))
         population = options.get("population") or sample_population(
             self.scenario, rng, n_egos=self.config.n_egos, ego_depart_s=self.config.warmup_s,
@@ -153,6 +154,8 @@ class IntersectionEnv(ParallelEnv):
         self._paths = PathHistory(len(population.vehicles))
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
         self._is_agent_slot = np.array([v.vehicle_id in self.roles for v in population.vehicles])
+        for agent in self.possible_agents:  # an agent hears CAMs from the step it is on the road
+            self.channel.add_receiver(agent)
         self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id) for v in population.egos}
         self._collisions: list[dict] = []
         self._seen_pairs: set[frozenset] = set()
@@ -161,6 +164,7 @@ class IntersectionEnv(ParallelEnv):
         self._state = np.zeros((0, 6))
         self._frames: dict[str, list[np.ndarray]] = {}
         self._slots = np.zeros(0, dtype=np.int64)
+        self._last_position: dict[str, list[float]] = {}
 
         ego_depart = max(v.depart_s for v in population.egos)
         deadline = int(round((ego_depart + MAX_INSERTION_WAIT_S) / STEP_LENGTH_S))
@@ -172,8 +176,6 @@ class IntersectionEnv(ParallelEnv):
             self._advance()
         self._start_step = self._step_index
         self.agents = list(self.possible_agents)
-        for agent in self.agents:
-            self.channel.add_receiver(agent)
         observations = {a: self._observe(a, new_episode=True) for a in self.agents}
         return observations, {a: {"role": self.roles[a]} for a in self.agents}
 
@@ -243,6 +245,21 @@ class IntersectionEnv(ParallelEnv):
         """Ids and true (x, y, speed, heading, accel, signals) of the vehicles now in SUMO."""
         return self._ids, self._state
 
+    def add_step_listener(self, listener) -> None:
+        """Call ``listener(env)`` after every SUMO step (0.1 s), e.g. to record trajectories."""
+        self._step_listeners.append(listener)
+
+    def closeness_now(self) -> dict[tuple[str, str], tuple[float, float]]:
+        """Ground-truth (gap [m], TTC [s]) of every ego in SUMO against every vehicle, now."""
+        ids, state = self._ids, self._state
+        rows = np.array([i for i, v in enumerate(ids) if v in self._tracks], dtype=np.int64)
+        if len(rows) == 0 or len(ids) < 2:
+            return {}
+        gap, ttc, _ = self._paths.closeness(self._slots, state, self._lengths, self._widths, rows,
+                                            self.config.near_miss.ttc_horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M)
+        return {(ids[r], ids[o]): (float(gap[e, o]), float(ttc[e, o]))
+                for e, r in enumerate(rows) for o in range(len(ids)) if o != r}
+
     def role_of(self, vehicle_id: str) -> str:
         return self._role_of.get(vehicle_id, "honest")
 
@@ -279,6 +296,10 @@ class IntersectionEnv(ParallelEnv):
               vehicle.getAcceleration(v), vehicle.getSignals(v)) for v in ids],
             dtype=float,
         ).reshape(len(ids), 6)
+        if self._ids:
+            # Where each vehicle was a step ago: a collision removes both parties, so their
+            # last position is the only place left to mark the crash.
+            self._last_position = dict(zip(self._ids, self._state[:, 0:2].tolist()))
         if ids != self._ids:  # the vehicle set changed
             self._slots = np.array([self._slot_of[v] for v in ids], dtype=np.int64)
             self._lengths, self._widths = self._length_of_slot[self._slots], self._width_of_slot[self._slots]
@@ -289,6 +310,8 @@ class IntersectionEnv(ParallelEnv):
             self._on_collisions(collisions, now)
         self.channel.step(self._step_index, now, ids, self._slots, state)
         self._watch_egos(ids, state, now)
+        for listener in self._step_listeners:
+            listener(self)
 
     def _on_collisions(self, collisions, now: float) -> None:
         for c in collisions:
@@ -296,7 +319,9 @@ class IntersectionEnv(ParallelEnv):
             if pair in self._seen_pairs:  # SUMO may report a pair on consecutive steps
                 continue
             self._seen_pairs.add(pair)
+            where = self._last_position.get(c.collider) or self._last_position.get(c.victim) or (math.nan, math.nan)
             self._collisions.append({"time_s": now, "collider": c.collider, "victim": c.victim,
+                                     "x": where[0], "y": where[1],
                                      "collider_role": self.role_of(c.collider),
                                      "victim_role": self.role_of(c.victim),
                                      "type": c.type, "lane": c.lane, "lane_pos_m": c.pos})
@@ -377,8 +402,11 @@ class IntersectionEnv(ParallelEnv):
             collided=track.outcome == "collision", crossed=track.outcome == "crossed",
             per_vehicle_minima={k: tuple(v) for k, v in track.minima.items()}, thresholds=self.config.near_miss,
         )
-        min_ttc = min((m[0] for m in track.minima.values()), default=math.inf)
-        min_gap = track.min_gap
+        if track.outcome == "collision":  # contact, by SUMO's word: the last measured step was before it
+            min_ttc, min_gap = 0.0, 0.0
+        else:
+            min_ttc = min((m[0] for m in track.minima.values()), default=math.inf)
+            min_gap = track.min_gap
         crossed = track.outcome == "crossed"
         return {
             "role": self.roles[track.agent],

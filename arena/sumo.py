@@ -143,7 +143,9 @@ class SumoSimulation:
             try:
                 traci.start(self.command(seed), label=self._label)
             except Exception as exc:  # FatalTraCIError / TraCIException when SUMO exits
-                raise SumoStartError(self._start_error_message(exc)) from None
+                message = self._start_error_message(exc)
+                self._reap_child()
+                raise SumoStartError(message) from None
             self.sumo = traci.getConnection(self._label)
         self.seed = int(seed)
 
@@ -186,6 +188,19 @@ class SumoSimulation:
             handle.close()
         except Exception:
             pass
+
+    def _reap_child(self) -> None:
+        """End the SUMO child that traci started and then gave up on (found by this instance's
+        unique error-log path in its command line), so a failed start leaves no process."""
+        import psutil
+
+        for child in psutil.Process().children(recursive=True):
+            try:
+                if str(self._error_log) in child.cmdline():
+                    child.terminate()
+                    child.wait(timeout=5)
+            except (psutil.NoSuchProcess, psutil.TimeoutExpired):
+                pass
 
     def _start_error_message(self, exc: Exception) -> str:
         log = self._error_log.read_text().strip() if self._error_log.exists() else ""

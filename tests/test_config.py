@@ -1,0 +1,64 @@
+"""Bad input: each gives one clear error that names the field, and leaves no SUMO behind."""
+from __future__ import annotations
+
+import libsumo
+import pytest
+
+import arena
+from arena.config import ConfigError, EnvConfig, config_from_dict
+
+
+@pytest.mark.parametrize("sigma", [-0.1, 1.5, 2])
+def test_sigma_outside_unit_interval(sigma):
+    with pytest.raises(ConfigError, match=r"sigma: .*\[0, 1\]"):
+        arena.parallel_env(sigma=sigma)
+    assert not libsumo.simulation.isLoaded()
+
+
+def test_sigma_above_zero_needs_adversaries():
+    with pytest.raises(ConfigError, match="no adversary kinds are installed"):
+        arena.parallel_env(sigma=0.3)
+
+
+def test_unknown_key_suggests_the_right_one():
+    with pytest.raises(ConfigError, match=r"sigmaa: unknown config key; did you mean 'sigma'\?"):
+        arena.parallel_env(sigmaa=0.1)
+
+
+def test_unknown_nested_key():
+    with pytest.raises(ConfigError, match=r"channel\.loss: unknown config key; did you mean 'loss_prob'"):
+        arena.parallel_env(channel={"loss": 0.1})
+
+
+def test_wrong_type_names_the_field():
+    with pytest.raises(ConfigError, match="n_egos: expected an integer"):
+        arena.parallel_env(n_egos="2")
+
+
+def test_unknown_scenario_lists_known_ones():
+    with pytest.raises(ValueError, match="unknown scenario 'nowhere'.*cross_priority"):
+        arena.parallel_env(scenario="nowhere")
+
+
+@pytest.mark.parametrize("settings, field", [
+    ({"channel": {"loss_prob": 1.2}}, "channel.loss_prob"),
+    ({"decision_interval_s": 0.25}, "decision_interval_s"),
+    ({"n_egos": 5}, "n_egos"),
+    ({"observation": {"extra_fields": ["colour"]}}, "observation.extra_fields"),
+    ({"near_miss": {"min_score": 1.0}}, "near_miss.min_score"),
+    ({"backend": "sumo"}, "backend"),
+    ({"gui": True}, "gui"),
+])
+def test_out_of_range_values_name_their_field(settings, field):
+    with pytest.raises(ConfigError, match=f"^{field}: "):
+        config_from_dict(EnvConfig, settings)
+
+
+def test_bad_render_mode():
+    with pytest.raises(ConfigError, match="render_mode"):
+        arena.parallel_env(render_mode="human")
+
+
+def test_config_round_trips_through_plain_data():
+    config = arena.make_config(n_egos=3, channel={"loss_prob": 0.1}, observation={"extra_fields": ["present"]})
+    assert config_from_dict(EnvConfig, arena.config_to_dict(config)) == config

@@ -1,0 +1,106 @@
+"""Observations per eq. 2-3: built from received CAMs, ordered, scaled and zero-filled."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import WARMUP_S, staged
+
+SCALE_M = 200.0      # default position scale: the approach length
+SPEED_SCALE = 13.89  # default speed scale: the speed limit
+
+
+def decode(obs: np.ndarray, fields: int) -> np.ndarray:
+    return obs.reshape(-1, fields)
+
+
+def test_lossless_channel_gives_ground_truth(make_env):
+    env = make_env(n_egos=2, observation={"max_vehicles": 30})
+    env.reset(seed=4)
+    for _ in range(20):
+        observations, *_ = env.step({a: 1 for a in env.agents})
+        if len(env.agents) < 2:
+            break
+        ids, state = env.vehicle_states()
+        truth = {v: state[i] for i, v in enumerate(ids)}
+        for agent, obs in observations.items():
+            if agent not in truth:
+                continue
+            slots = decode(obs, 3)
+            own = truth[agent]
+            assert slots[0] == pytest.approx([own[2] / SPEED_SCALE, own[0] / SCALE_M, own[1] / SCALE_M], abs=1e-6)
+            # radio range (300 m by default) is measured between true positions
+            others = [v for v in ids if v != agent and np.hypot(*(truth[v][:2] - own[:2])) <= 300.0]
+            other_ego = [v for v in others if v.startswith("ego_")]
+            vehicles = sorted((v for v in others if not v.startswith("ego_")),
+                              key=lambda v: np.hypot(*(truth[v][:2] - own[:2])))
+            expected = [truth[v] for v in other_ego] + [truth[v] for v in vehicles]
+            got = [s for s in slots[1:] if np.any(s != 0)]
+            assert len(got) == len(expected)
+            for row, slot in zip(expected, got):
+                assert slot == pytest.approx([row[2] / SPEED_SCALE, row[0] / SCALE_M, row[1] / SCALE_M], abs=1e-6)
+
+
+def test_few_vehicles_leave_zero_filled_slots(make_env):
+    env = make_env(n_egos=1, observation={"max_vehicles": 6, "extra_fields": ["present"]})
+    population = staged(("ego_0", "ego", "S_N", WARMUP_S), ("veh_0", "honest", "E_W", 1.0),
+                        ("veh_1", "honest", "W_E", 2.0))  # both within 300 m of the ego
+    observations, _ = env.reset(seed=0, options={"population": population})
+    slots = decode(observations["ego_0"], 4)
+    assert slots.shape == (7, 4)
+    assert slots[0, 3] == 1.0
+    assert list(slots[1:, 3]) == [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+    assert np.all(slots[3:] == 0.0)
+
+
+def test_nearest_vehicles_fill_the_slots_first(make_env):
+    env = make_env(n_egos=1, observation={"max_vehicles": 2})
+    observations, _ = env.reset(seed=1)
+    ids, state = env.vehicle_states()
+    own = state[list(ids).index("ego_0")]
+    others = sorted((v for v in ids if v != "ego_0"), key=lambda v: np.hypot(*(state[list(ids).index(v), :2] - own[:2])))
+    slots = decode(observations["ego_0"], 3)
+    for k, vid in enumerate(others[:2]):
+        row = state[list(ids).index(vid)]
+        assert slots[1 + k, 1:] == pytest.approx([row[0] / SCALE_M, row[1] / SCALE_M], abs=1e-6)
+
+
+def test_frame_stack_keeps_the_last_frames_oldest_first(make_env):
+    env = make_env(n_egos=1, observation={"frame_stack": 3})
+    observations, _ = env.reset(seed=0, options={"population": staged(("ego_0", "ego", "S_N", WARMUP_S))})
+    first = observations["ego_0"].reshape(3, -1)
+    assert np.all(first[0] == first[1]) and np.all(first[1] == first[2])
+    frames = [first[2]]
+    for _ in range(3):
+        observations, *_ = env.step({"ego_0": 1})
+        frames.append(observations["ego_0"].reshape(3, -1)[2])
+    assert np.array_equal(observations["ego_0"].reshape(3, -1), np.stack(frames[-3:]))
+
+
+def test_extra_fields_heading_and_signals(make_env):
+    env = make_env(n_egos=1, observation={"extra_fields": ["heading", "signals"]})
+    observations, _ = env.reset(seed=0, options={"population": staged(("ego_0", "ego", "S_N", WARMUP_S))})
+    own = observations["ego_0"][:7]
+    # heading north (SUMO angle 0): sin 0, cos 1
+    assert own[3:5] == pytest.approx([0.0, 1.0], abs=1e-6)
+
+
+def test_observation_uses_claims_not_truth(make_env):
+    """A falsifying hook on a sender changes what the ego observes, not what SUMO simulates."""
+    env = make_env(n_egos=1, observation={"max_vehicles": 1})
+    population = staged(("ego_0", "ego", "S_N", WARMUP_S), ("veh_0", "honest", "E_W", 2.0))
+    env.reset(seed=0, options={"population": population})
+
+    def shift_east(cam, rng):
+        cam[1] += 30.0  # x <- x + delta (eq. 5)
+        return cam
+
+    env.channel.set_hook("veh_0", shift_east)
+    observations, *_ = env.step({"ego_0": 1})
+    ids, state = env.vehicle_states()
+    true_x = state[list(ids).index("veh_0"), 0]
+    assert observations["ego_0"][4] == pytest.approx((true_x + 30.0) / SCALE_M, abs=1e-6)
+    log = env.cam_log()
+    lies = log["sender"] == "veh_0"
+    offset = log["claimed_x"][lies] - log["true_x"][lies]
+    assert np.any(np.isclose(offset, 30.0))

@@ -1,0 +1,53 @@
+"""The scenarios in sumo_nets: complete, built from their sources, and drivable."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import pytest
+
+import arena
+from arena.netbuild import check_net
+
+SCENARIOS = ["cross_priority", "cross_rbl", "cross_priority_2lane"]
+
+
+def test_the_three_scenarios_exist():
+    assert set(SCENARIOS) <= set(arena.available_scenarios())
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_committed_net_matches_a_rebuild(name):
+    assert check_net(arena.load_scenario(name)), f"run python -m arena.netbuild {name}"
+
+
+def test_netbuild_check_command():
+    result = subprocess.run([sys.executable, "-m", "arena.netbuild", "--check"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+@pytest.mark.parametrize("name, junction_type, lanes", [
+    ("cross_priority", "priority", 1), ("cross_rbl", "right_before_left", 1), ("cross_priority_2lane", "priority", 2)])
+def test_geometry_and_junction_type(name, junction_type, lanes):
+    scenario = arena.load_scenario(name)
+    root = ET.parse(scenario.net_file).getroot()
+    junction = next(j for j in root.iter("junction") if j.get("id") == scenario.junction_id)
+    assert junction.get("type") == junction_type
+    assert (float(junction.get("x")), float(junction.get("y"))) == scenario.centre_xy == (0.0, 0.0)
+    approach = next(e for e in root.iter("edge") if e.get("id") == "W_in")
+    assert len(approach.findall("lane")) == lanes
+    for lane in approach.findall("lane"):
+        assert float(lane.get("speed")) == pytest.approx(13.89)
+        assert 180.0 < float(lane.get("length")) <= 200.0
+    turns = sorted((m.from_arm, m.turn) for m in scenario.movements)
+    assert turns == sorted((arm, t) for arm in "NESW" for t in ("left", "straight", "right"))
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_scenario_runs_episodes(name, make_env):
+    env = make_env(scenario=name)
+    for seed in range(2):
+        env.reset(seed=seed)
+        while env.agents:
+            env.step({a: 1 for a in env.agents})
