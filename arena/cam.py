@@ -182,6 +182,12 @@ class CamChannel:
         slots = np.flatnonzero(fresh)
         return slots, table[slots]
 
+    def table_of(self, receiver: str) -> tuple[np.ndarray, int]:
+        """The receiver's raw neighbour table (slots, CAM_FIELDS; time -inf where never heard) and
+        its own slot (-1 if it has none); :meth:`neighbours` is the filtered view."""
+        row = self._receiver_row[receiver]
+        return self._latest[row], self._slot.get(receiver, -1)
+
     def sender_of(self, slot: int) -> str:
         return self._id_of_slot[slot]
 

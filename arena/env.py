@@ -164,7 +164,8 @@ class IntersectionEnv(ParallelEnv):
         self._state = np.zeros((0, 6))
         self._frames: dict[str, list[np.ndarray]] = {}
         self._slots = np.zeros(0, dtype=np.int64)
-        self._last_position: dict[str, list[float]] = {}
+        self._ego_rows: list[tuple[EgoTrack, int]] = []
+        self._previous: tuple = ((), np.zeros((0, 6)))
 
         ego_depart = max(v.depart_s for v in population.egos)
         deadline = int(round((ego_depart + MAX_INSERTION_WAIT_S) / STEP_LENGTH_S))
@@ -296,13 +297,13 @@ class IntersectionEnv(ParallelEnv):
               vehicle.getAcceleration(v), vehicle.getSignals(v)) for v in ids],
             dtype=float,
         ).reshape(len(ids), 6)
-        if self._ids:
-            # Where each vehicle was a step ago: a collision removes both parties, so their
-            # last position is the only place left to mark the crash.
-            self._last_position = dict(zip(self._ids, self._state[:, 0:2].tolist()))
+        # A collision removes both parties, so the step before is the only place left to
+        # find where the crash happened (see _on_collisions).
+        self._previous = (self._ids, self._state)
         if ids != self._ids:  # the vehicle set changed
             self._slots = np.array([self._slot_of[v] for v in ids], dtype=np.int64)
             self._lengths, self._widths = self._length_of_slot[self._slots], self._width_of_slot[self._slots]
+            self._ego_rows = [(track, ids.index(agent)) for agent, track in self._tracks.items() if agent in ids]
         self._ids, self._state = ids, state
         self._paths.update(self._slots, state, STEP_LENGTH_S)
         collisions = sumo.simulation.getCollisions()
@@ -319,7 +320,7 @@ class IntersectionEnv(ParallelEnv):
             if pair in self._seen_pairs:  # SUMO may report a pair on consecutive steps
                 continue
             self._seen_pairs.add(pair)
-            where = self._last_position.get(c.collider) or self._last_position.get(c.victim) or (math.nan, math.nan)
+            where = self._position_before(c.collider) or self._position_before(c.victim) or (math.nan, math.nan)
             self._collisions.append({"time_s": now, "collider": c.collider, "victim": c.victim,
                                      "x": where[0], "y": where[1],
                                      "collider_role": self.role_of(c.collider),
@@ -331,24 +332,28 @@ class IntersectionEnv(ParallelEnv):
                     track.outcome, track.finished_at_s = "collision", now
                     track.partner, track.partner_kind = other, self.role_of(other)
 
+    def _position_before(self, vehicle_id: str) -> tuple[float, float] | None:
+        """Where a vehicle's front was one SUMO step ago [m], if it was on the road."""
+        ids, state = self._previous
+        if vehicle_id not in ids:
+            return None
+        row = ids.index(vehicle_id)
+        return float(state[row, 0]), float(state[row, 1])
+
     def _watch_egos(self, ids, state: np.ndarray, now: float) -> None:
-        row_of = {v: i for i, v in enumerate(ids)}
+        """Insertion, zone entry and exit, and closeness of every ego on the road this step."""
         sumo = self.sim.sumo
+        cx, cy = self.scenario.centre_xy
         active_rows = []
-        for agent, track in self._tracks.items():
-            row = row_of.get(agent)
-            if row is None:
-                continue
-            track.last_row = state[row]
+        for track, row in self._ego_rows:
+            track.last_row = row_state = state[row]
             if track.inserted_at_s is None:
                 track.inserted_at_s = now
-                sumo.vehicle.setSpeedMode(agent, EGO_SPEED_MODE)
-                sumo.vehicle.setSpeed(agent, float(state[row, 2]))
-            if not track.active:
+                sumo.vehicle.setSpeedMode(track.agent, EGO_SPEED_MODE)
+                sumo.vehicle.setSpeed(track.agent, float(row_state[2]))
+            if track.outcome is not None:
                 continue
-            cx, cy = self.scenario.centre_xy
-            distance = math.hypot(state[row, 0] - cx, state[row, 1] - cy)
-            if distance < self.zone_radius_m:
+            if math.hypot(row_state[0] - cx, row_state[1] - cy) < self.zone_radius_m:
                 track.entered_zone = True
             elif track.entered_zone:
                 track.outcome, track.finished_at_s = "crossed", now
@@ -384,8 +389,9 @@ class IntersectionEnv(ParallelEnv):
         own = np.empty(len(CAM_FIELDS))
         own[0] = self._now()
         own[1:] = track.last_row
-        slots, rows = self.channel.neighbours(agent, self._now())
-        frame = self.layout.frame(own, rows, self._is_agent_slot[slots])
+        table, own_slot = self.channel.table_of(agent)
+        fresh_after = self._now() - self.config.channel.timeout_s - 1e-9
+        frame = self.layout.frame(own, table, fresh_after, own_slot, self._is_agent_slot)
         k = self.config.observation.frame_stack
         if k == 1:
             return frame

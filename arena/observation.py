@@ -15,9 +15,12 @@ first frame fills every slot of the stack.
 """
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from arena.cam import HEADING, SIGNALS, SPEED, X, Y
+import numpy as np
+from numba import njit
+
+from arena.cam import HEADING, SIGNALS, SPEED, TIME, X, Y
 from arena.config import ObservationConfig
 
 SIGNAL_RIGHT, SIGNAL_LEFT = 1, 2
@@ -36,6 +39,7 @@ class ObservationLayout:
             names += {"heading": ["heading_sin", "heading_cos"], "signals": ["signal_right", "signal_left"],
                       "present": ["present"]}[extra]
         self.field_names = tuple(names)
+        self._codes = np.array([_CODE[name] for name in names], dtype=np.int64)
         self.fields_per_slot = len(names)
         self.frame_size = self.slots * self.fields_per_slot
         self.size = self.frame_size * config.frame_stack
@@ -52,46 +56,77 @@ class ObservationLayout:
             "size": self.size,
         }
 
-    def _encode(self, rows: np.ndarray) -> np.ndarray:
-        """Slot features (n, fields) from CAM-like rows (n, >=7: time, x, y, speed, heading, accel, signals)."""
-        out = np.empty((len(rows), self.fields_per_slot), dtype=np.float32)
-        out[:, 0] = rows[:, SPEED] / self.speed_scale
-        out[:, 1] = (rows[:, X] - self.centre[0]) / self.position_scale
-        out[:, 2] = (rows[:, Y] - self.centre[1]) / self.position_scale
-        col = 3
-        for extra in self.config.extra_fields:
-            if extra == "heading":
-                rad = np.radians(rows[:, HEADING])
-                out[:, col], out[:, col + 1] = np.sin(rad), np.cos(rad)
-                col += 2
-            elif extra == "signals":
-                bits = rows[:, SIGNALS].astype(np.int64)
-                out[:, col] = (bits & SIGNAL_RIGHT) > 0
-                out[:, col + 1] = (bits & SIGNAL_LEFT) > 0
-                col += 2
-            else:  # present
-                out[:, col] = 1.0
-                col += 1
-        return out
-
-    def frame(self, own_cam: np.ndarray, rows: np.ndarray, is_agent: np.ndarray) -> np.ndarray:
+    def frame(self, own_cam: np.ndarray, table: np.ndarray, fresh_after_s: float, own_slot: int,
+              is_agent_slot: np.ndarray) -> np.ndarray:
         """One frame for an ego from its own state and its neighbour table.
 
         Args:
             own_cam: the ego's own state as a CAM row.
-            rows: the latest claimed CAM row of each sender in the neighbour table.
-            is_agent: (len(rows),) True for fellow egos.
+            table: the ego's neighbour table (slots, CAM_FIELDS): the latest claimed CAM per sender.
+            fresh_after_s: entries with an older time are expired [s].
+            own_slot: the ego's own slot in the table (skipped).
+            is_agent_slot: (slots,) True for fellow egos.
         """
-        frame = np.zeros((self.slots, self.fields_per_slot), dtype=np.float32)
-        encoded = self._encode(np.vstack([own_cam[None, :], rows]))
-        frame[0] = encoded[0]
-        if len(rows):
-            dist = np.hypot(rows[:, X] - own_cam[X], rows[:, Y] - own_cam[Y])
-            offset = 1
-            for mask, count in ((is_agent, self.max_other_egos), (~is_agent, self.config.max_vehicles)):
-                idx = np.flatnonzero(mask)
-                if count and len(idx):
-                    nearest = idx[np.argsort(dist[idx], kind="stable")[:count]]
-                    frame[offset:offset + len(nearest)] = encoded[1 + nearest]
-                offset += count
-        return frame.reshape(-1)
+        return _frame(own_cam, table, fresh_after_s, own_slot, is_agent_slot, self.max_other_egos,
+                      self.config.max_vehicles, self._codes, self.speed_scale, self.position_scale,
+                      self.centre[0], self.centre[1])
+
+
+# Field codes of the frame kernel, in the order ObservationLayout lists field names.
+_CODE = {"v": 0, "x": 1, "y": 2, "heading_sin": 3, "heading_cos": 4, "signal_right": 5, "signal_left": 6,
+         "present": 7}
+
+
+@njit(cache=True)
+def _encode(row, codes, speed_scale, position_scale, cx, cy, out):
+    for k in range(len(codes)):
+        code = codes[k]
+        if code == 0:
+            out[k] = row[SPEED] / speed_scale
+        elif code == 1:
+            out[k] = (row[X] - cx) / position_scale
+        elif code == 2:
+            out[k] = (row[Y] - cy) / position_scale
+        elif code == 3:
+            out[k] = math.sin(math.radians(row[HEADING]))
+        elif code == 4:
+            out[k] = math.cos(math.radians(row[HEADING]))
+        elif code == 5:
+            out[k] = 1.0 if (int(row[SIGNALS]) & SIGNAL_RIGHT) else 0.0
+        elif code == 6:
+            out[k] = 1.0 if (int(row[SIGNALS]) & SIGNAL_LEFT) else 0.0
+        else:
+            out[k] = 1.0
+
+
+@njit(cache=True)
+def _frame(own, table, fresh_after_s, own_slot, is_agent_slot, max_other_egos, max_vehicles, codes,
+           speed_scale, position_scale, cx, cy):
+    fields = len(codes)
+    frame = np.zeros((1 + max_other_egos + max_vehicles, fields), dtype=np.float32)
+    buffer = np.empty(fields)
+    _encode(own, codes, speed_scale, position_scale, cx, cy, buffer)
+    frame[0, :] = buffer
+    n = len(table)
+    distance = np.full(n, np.inf)
+    for s in range(n):
+        if s != own_slot and table[s, TIME] >= fresh_after_s:
+            distance[s] = math.hypot(table[s, X] - own[X], table[s, Y] - own[Y])
+    order = np.argsort(distance, kind="mergesort")  # nearest first, ties in slot order
+    egos_filled, vehicles_filled = 0, 0
+    for s in order:
+        if distance[s] == np.inf:
+            break
+        if is_agent_slot[s]:
+            if egos_filled == max_other_egos:
+                continue
+            row = 1 + egos_filled
+            egos_filled += 1
+        else:
+            if vehicles_filled == max_vehicles:
+                continue
+            row = 1 + max_other_egos + vehicles_filled
+            vehicles_filled += 1
+        _encode(table[s], codes, speed_scale, position_scale, cx, cy, buffer)
+        frame[row, :] = buffer
+    return frame.reshape(-1)
