@@ -91,6 +91,11 @@ class IntersectionEnv(ParallelEnv):
                 "kinds are installed in this version of the arena; use sigma=0"
             )
         self.zone_radius_m = config.zone_radius_m or self.scenario.zone_radius_m
+        if self.zone_radius_m >= self.scenario.approach_length_m - 5.0:
+            raise ConfigError(
+                f"zone_radius_m: {self.zone_radius_m} m leaves no approach outside the zone on scenario "
+                f"{self.scenario.name!r} (approaches are {self.scenario.approach_length_m} m); egos start outside it"
+            )
         self.max_speed_mps = config.max_speed_mps or self.scenario.speed_limit_mps
         self.steps_per_action = int(round(config.decision_interval_s / STEP_LENGTH_S))
         self.max_episode_steps = int(round(config.max_episode_s / STEP_LENGTH_S))

@@ -54,6 +54,11 @@ def test_out_of_range_values_name_their_field(settings, field):
         config_from_dict(EnvConfig, settings)
 
 
+def test_zone_larger_than_the_approach():
+    with pytest.raises(ConfigError, match="zone_radius_m: 250.0 m leaves no approach"):
+        arena.parallel_env(zone_radius_m=250.0)
+
+
 def test_bad_render_mode():
     with pytest.raises(ConfigError, match="render_mode"):
         arena.parallel_env(render_mode="human")

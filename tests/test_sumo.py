@@ -109,5 +109,5 @@ def test_sumo_seed_is_drawn_from_the_env_generator(make_env):
     assert env.sumo_seed == first
     env.reset(seed=8)
     assert env.sumo_seed != first
-    assert f"--seed {first}" not in " ".join(env.sim.command(env.sumo_seed)) or True
-    assert "--seed" in env.sim.command(first) and str(first) in env.sim.command(first)
+    command = env.sim.command(first)
+    assert command[command.index("--seed") + 1] == str(first)
