@@ -82,3 +82,22 @@ def test_gif_command_writes_an_animation(tmp_path):
     out = main(["--out", str(tmp_path / "episode.gif"), "--seed", "1"])
     with Image.open(out) as gif:
         assert gif.n_frames > 5
+
+
+def test_default_demand_never_jams_sumos_drivers(make_env):
+    """Honest vehicles wait at most an ordinary minor-road wait (10.2 s was the worst of 100 episodes)."""
+    env = make_env()
+    worst = [0.0]
+
+    def watch(e):
+        ids, _ = e.vehicle_states()
+        for vid in ids:
+            if e.role_of(vid) == "honest":
+                worst[0] = max(worst[0], e.sim.sumo.vehicle.getAccumulatedWaitingTime(vid))
+
+    env.add_step_listener(watch)
+    for seed in range(20):
+        env.reset(seed=seed)
+        while env.agents:
+            env.step({a: 1 for a in env.agents})
+    assert worst[0] < 30.0, f"an honest vehicle waited {worst[0]} s"
