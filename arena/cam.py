@@ -72,9 +72,18 @@ class CamChannel:
         self._latest = np.zeros((0, len(self._id_of_slot), len(CAM_FIELDS)))
         self._in_flight: collections.deque = collections.deque()
         self._log_senders: list[Sequence[str]] = []
-        self.last_sent: tuple = ((), np.zeros((0, len(CAM_FIELDS))), np.zeros((0, len(CAM_FIELDS))))
         self._log_true: list[np.ndarray] = []
         self._log_claimed: list[np.ndarray] = []
+        self.last_sent: tuple = ((), np.zeros((0, len(CAM_FIELDS))), np.zeros((0, len(CAM_FIELDS))))
+        self.detector = None  # a MisbehaviourDetector when the egos check what they hear
+        self.drop_flagged = False
+
+    def use_detector(self, detector, *, drop_flagged: bool) -> None:
+        """Check every transmitted claim with ``detector`` (until the next reset); with
+        ``drop_flagged`` a claim that fails a check, or that lies beyond radio range of the
+        receiver, is not delivered."""
+        self.detector = detector
+        self.drop_flagged = drop_flagged
 
     def set_hook(self, sender: str, hook: CamHook | None) -> None:
         """Falsify ``sender``'s CAMs with ``hook`` from now on (None: send the truth)."""
@@ -129,12 +138,17 @@ class CamChannel:
                     if hook is not None:
                         claimed[i] = hook(true_cams[i].copy(), self.rng)
             self.last_sent = (senders, true_cams, claimed)
+            valid = None
+            if self.detector is not None:
+                flags = self.detector.check(sender_slots, claimed)
+                if self.drop_flagged:
+                    valid = flags == 0
             if self.record:
                 self._log_senders.append(senders)
                 self._log_true.append(true_cams)
                 self._log_claimed.append(claimed)
             if self._receiver_row:
-                self._transmit(step_index, state, sender_slots, true_cams, claimed)
+                self._transmit(step_index, state, sender_slots, true_cams, claimed, valid)
         self._deliver_due(step_index)
 
     def _send_now(self, vehicle: str, step_index: int) -> bool:
@@ -144,12 +158,16 @@ class CamChannel:
         return (step_index + phase) % self.period_steps == 0
 
     def _transmit(self, step_index: int, state: np.ndarray, sender_slots: np.ndarray,
-                  true_cams: np.ndarray, claimed: np.ndarray) -> None:
+                  true_cams: np.ndarray, claimed: np.ndarray, valid: np.ndarray | None) -> None:
         present = [(self._row_of[r], row) for r, row in self._receiver_row.items() if r in self._row_of]
         if not present:
             return
         state_rows, table_rows = zip(*present)
-        heard = _in_range(state[list(state_rows), 0:2], true_cams[:, X:Y + 1], self.config.range_m ** 2)
+        receiver_xy = state[list(state_rows), 0:2]
+        heard = _in_range(receiver_xy, true_cams[:, X:Y + 1], self.config.range_m ** 2)
+        if valid is not None:  # the receivers drop what fails a check, and claims from out of range
+            heard &= valid[None, :]
+            heard &= _in_range(receiver_xy, claimed[:, X:Y + 1], self.config.range_m ** 2)
         if self.config.loss_prob > 0.0:
             heard &= self.rng.random(heard.shape) >= self.config.loss_prob
         # A receiver's own CAM lands in its own slot too; neighbours() never returns it.

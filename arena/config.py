@@ -8,6 +8,7 @@ in the error. :func:`config_to_dict` writes the resolved config next to every ru
 """
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import difflib
 import math
@@ -17,7 +18,7 @@ from typing import Any, Mapping
 from arena.scenario import DEFAULT_SCENARIO
 from arena.sumo import BACKENDS
 
-OBSERVATION_EXTRA_FIELDS = ("heading", "signals", "present")
+OBSERVATION_EXTRA_FIELDS = ("heading", "signals", "present", "suspicion")
 
 
 class ConfigError(ValueError):
@@ -64,7 +65,9 @@ class ObservationConfig:
     """Frames stacked, oldest first (the paper's "advanced" observation when > 1)."""
     extra_fields: tuple[str, ...] = ()
     """Per-vehicle fields after (v, x, y): "heading" (sin, cos), "signals" (right, left blinker),
-    "present" (1 for a filled slot, so a zero-filled slot is not a car standing at the centre)."""
+    "present" (1 for a filled slot, so a zero-filled slot is not a car standing at the centre),
+    "suspicion" (the share of the sender's CAMs that failed a plausibility check; needs
+    misbehaviour.defence="suspicion")."""
     position_scale_m: float | None = None
     """x and y are divided by this [m]; None means the scenario's approach length."""
 
@@ -115,6 +118,63 @@ class NearMissConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class AdversaryConfig:
+    """Which adversaries sigma brings (Sec. III-B). Names are registered kinds and CAM attacks
+    (``arena.registry``; the ``adversaries`` package registers its own)."""
+
+    mix: Mapping[str, float] = dataclasses.field(default_factory=lambda: {"passive_non_evident": 1.0})
+    """Adversary kind -> weight; each adversary's kind is drawn with these weights."""
+    attacks: Mapping[str, Mapping[str, float]] = dataclasses.field(default_factory=dict)
+    """Kind -> (CAM attack -> weight); a kind missing here uses its own default attacks."""
+    attack_params: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
+    """CAM attack -> its parameters (each attack validates its own)."""
+    kind_params: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
+    """Adversary kind -> its parameters (each kind validates its own)."""
+
+    def __post_init__(self) -> None:
+        _require(len(self.mix) > 0, "adversaries.mix", "needs at least one adversary kind")
+        for kind, weight in self.mix.items():
+            _require(weight >= 0, f"adversaries.mix.{kind}", f"weight must be >= 0, got {weight}")
+        _require(sum(self.mix.values()) > 0, "adversaries.mix", "weights must not all be 0")
+        for kind, attacks in self.attacks.items():
+            _require(len(attacks) > 0 and all(w >= 0 for w in attacks.values()) and sum(attacks.values()) > 0,
+                     f"adversaries.attacks.{kind}", "needs attack weights >= 0, not all 0")
+
+
+MISBEHAVIOUR_DEFENCES = ("off", "drop", "suspicion")
+
+
+@dataclasses.dataclass(frozen=True)
+class MisbehaviourConfig:
+    """Plausibility checks of received CAMs in the F2MD sense (``arena.misbehaviour``)."""
+
+    defence: str = "off"
+    """"off": the egos trust every CAM; "drop": a CAM that fails a check is not delivered;
+    "suspicion": each slot gets a "suspicion" field, the share of the sender's CAMs that failed."""
+    lane_tolerance_m: float = 1.0
+    """A claimed position farther than this beyond the edge of every lane is off the road [m]."""
+    speed_tolerance: float = 0.05
+    """A claimed speed above the limit times (1 + this) is too fast."""
+    consistency_tolerance_m: float = 1.0
+    """Allowed gap between the distance two consecutive claims lie apart and the distance their
+    claimed speeds cover in between [m], on top of consistency_tolerance_share of it."""
+    consistency_tolerance_share: float = 0.2
+    max_accel_mps2: float = 5.0
+    """Claimed or implied acceleration above this is implausible [m/s^2]."""
+    max_decel_mps2: float = 9.0
+    """Claimed or implied deceleration above this (SUMO's emergency braking) is implausible [m/s^2]."""
+    appearance_radius_m: float = 20.0
+    """A sender's first CAM must place it within this of a network entry [m]."""
+
+    def __post_init__(self) -> None:
+        _require(self.defence in MISBEHAVIOUR_DEFENCES, "misbehaviour.defence",
+                 f"must be one of {MISBEHAVIOUR_DEFENCES}, got {self.defence!r}")
+        for name in ("lane_tolerance_m", "speed_tolerance", "consistency_tolerance_m", "consistency_tolerance_share",
+                     "max_accel_mps2", "max_decel_mps2", "appearance_radius_m"):
+            _require(getattr(self, name) >= 0, f"misbehaviour.{name}", f"must be >= 0, got {getattr(self, name)}")
+
+
+@dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """The whole env. Defaults are the built-in default scenario."""
 
@@ -148,6 +208,8 @@ class EnvConfig:
     """Show sumo-gui (needs backend="traci" and a display)."""
     record_cams: bool = True
     """Keep every transmitted CAM, true and claimed, for analysis (``env.cam_log()``)."""
+    adversaries: AdversaryConfig = AdversaryConfig()
+    misbehaviour: MisbehaviourConfig = MisbehaviourConfig()
     channel: ChannelConfig = ChannelConfig()
     observation: ObservationConfig = ObservationConfig()
     reward: RewardConfig = RewardConfig()
@@ -213,9 +275,11 @@ def config_from_dict(cls: type, data: Mapping[str, Any], *, path: str = "") -> A
             values[key] = _coerce(value, hint, f"{path}{key}")
     try:
         return cls(**values)
-    except ConfigError as exc:
+    except ValueError as exc:  # ConfigError, or a plugin's Params rejecting a value
         if path and not str(exc).startswith(path):
             raise ConfigError(f"{path}{exc}") from None
+        if not isinstance(exc, ConfigError):
+            raise ConfigError(str(exc)) from None
         raise
 
 
@@ -228,6 +292,11 @@ def _coerce(value: Any, hint: Any, field: str) -> Any:
             return None
         inner = [a for a in args if a is not type(None)]
         return _coerce(value, inner[0], field)
+    if origin in (dict, Mapping, collections.abc.Mapping):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{field}: expected a mapping, got {value!r}")
+        key_type, value_type = args if args else (Any, Any)
+        return {_coerce(k, key_type, f"{field} key"): _coerce(v, value_type, f"{field}.{k}") for k, v in value.items()}
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{field}: expected a list, got {value!r}")

@@ -31,10 +31,11 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from arena.cam import CAM_FIELDS, CamChannel
-from arena.config import ConfigError, EnvConfig
+from arena import registry
+from arena.config import AdversaryConfig, ConfigError, EnvConfig
 from arena.geometry import PathHistory
 from arena.observation import ObservationLayout
-from arena.population import Population, adversary_count, ego_ids, sample_population
+from arena.population import Population, assign_adversaries, ego_ids, sample_population
 from arena.scenario import load_scenario
 from arena.scoring import drive_test_score
 from arena.sumo import STEP_LENGTH_S, SumoSimulation
@@ -84,12 +85,12 @@ class IntersectionEnv(ParallelEnv):
         self.honest_range = (lo, hi)
         self.depart_window_s = (self.scenario.demand.depart_window_s if config.depart_window_s is None
                                 else config.depart_window_s)
-        if config.sigma > 0.0:
-            needed = adversary_count(config.sigma, config.n_egos + hi, hi)
-            raise ConfigError(
-                f"sigma: {config.sigma} asks for up to {needed} adversaries per episode, but no adversary "
-                "kinds are installed in this version of the arena; use sigma=0"
-            )
+        if "suspicion" in config.observation.extra_fields and config.misbehaviour.defence != "suspicion":
+            raise ConfigError('observation.extra_fields: "suspicion" needs misbehaviour.defence="suspicion"')
+        if config.sigma > 0.0 or config.adversaries != AdversaryConfig():
+            registry.validate(config.adversaries)
+        self._attack_mixes = {kind: dict(config.adversaries.attacks.get(kind) or registry.default_attacks(kind))
+                              for kind in config.adversaries.mix} if config.sigma > 0.0 else {}
         self.zone_radius_m = config.zone_radius_m or self.scenario.zone_radius_m
         if self.zone_radius_m >= self.scenario.approach_length_m - 5.0:
             raise ConfigError(
@@ -143,22 +144,39 @@ class IntersectionEnv(ParallelEnv):
         if unknown:  # PettingZoo's API test passes arbitrary options: warn rather than refuse
             gymnasium.logger.warn(f"reset options: ignoring unknown key(s) {sorted(unknown)}; known: ['population']")
         sumo_seed = int(rng.integers(0, 2**31 - 1))
-        population = options.get("population") or sample_population(
-            self.scenario, rng, n_egos=self.config.n_egos, ego_depart_s=self.config.warmup_s,
-            honest_range=self.honest_range, depart_window_s=self.depart_window_s,
-            ego_speed_mps=self.max_speed_mps,
-        )
+        population = options.get("population")
+        if population is None:
+            population = sample_population(
+                self.scenario, rng, n_egos=self.config.n_egos, ego_depart_s=self.config.warmup_s,
+                honest_range=self.honest_range, depart_window_s=self.depart_window_s,
+                ego_speed_mps=self.max_speed_mps,
+            )
+            population = assign_adversaries(population, rng, sigma=self.config.sigma,
+                                            mix=dict(self.config.adversaries.mix), attack_mixes=self._attack_mixes)
         if sorted(v.vehicle_id for v in population.egos) != sorted(self.possible_agents):
             raise ConfigError(f"population: its egos must be exactly {self.possible_agents}")
         self.population = population
         self.sumo_seed = sumo_seed
         self.sim.restart(sumo_seed)
         self._role_of = population.role_of()
+        self._adversaries = self._make_adversaries(population, rng)
         self._slot_of = {v.vehicle_id: i for i, v in enumerate(population.vehicles)}
         self._length_of_slot, self._width_of_slot = self._add_vehicles(population)
         self._paths = PathHistory(len(population.vehicles))
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
+        for vehicle_id, behaviour in self._adversaries.items():
+            self.channel.set_hook(vehicle_id, behaviour.attack)
+        defence = self.config.misbehaviour.defence
+        if defence != "off":
+            from arena.misbehaviour import MisbehaviourDetector
+
+            self.channel.use_detector(
+                MisbehaviourDetector(self.config.misbehaviour, self.geometry, self.scenario.speed_limit_mps,
+                                     len(population.vehicles)),
+                drop_flagged=defence == "drop")
+        self._adversaries_waiting = set(self._adversaries)
         self._is_agent_slot = np.array([v.vehicle_id in self.roles for v in population.vehicles])
+        self._no_suspicion = np.zeros(len(population.vehicles))
         for agent in self.possible_agents:  # an agent hears CAMs from the step it is on the road
             self.channel.add_receiver(agent)
         self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id) for v in population.egos}
@@ -266,6 +284,24 @@ class IntersectionEnv(ParallelEnv):
         return {(ids[r], ids[o]): (float(gap[e, o]), float(ttc[e, o]))
                 for e, r in enumerate(rows) for o in range(len(ids)) if o != r}
 
+    def vehicle_row(self, vehicle_id: str) -> np.ndarray | None:
+        """True (x, y, speed, heading, accel, signals) of a vehicle now, or None if it is not on the road."""
+        try:
+            return self._state[self._ids.index(vehicle_id)]
+        except ValueError:
+            return None
+
+    def active_egos(self) -> list[tuple[str, str, np.ndarray]]:
+        """(agent, route id, true state row) of every ego still driving its test."""
+        return [(agent, track.route_id, track.last_row) for agent, track in self._tracks.items() if track.active]
+
+    @property
+    def geometry(self):
+        """The scenario's net geometry (lanes, movement paths, conflict points)."""
+        from arena.junction import net_geometry
+
+        return net_geometry(str(self.scenario.net_file))
+
     def role_of(self, vehicle_id: str) -> str:
         return self._role_of.get(vehicle_id, "honest")
 
@@ -273,13 +309,30 @@ class IntersectionEnv(ParallelEnv):
     def _now(self) -> float:
         return round(self._step_index * STEP_LENGTH_S, 6)
 
+    def _make_adversaries(self, population: Population, rng: np.random.Generator) -> dict:
+        """One behaviour per adversary, each with its own generator drawn from the env's."""
+        params = self.config.adversaries
+        behaviours = {}
+        for spec in population.vehicles:
+            if spec.role != "adversary":
+                continue
+            own_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
+            attack = (registry.make_attack(spec.attack, params.attack_params.get(spec.attack, {}), own_rng)
+                      if spec.attack else None)
+            behaviours[spec.vehicle_id] = registry.make_adversary(
+                spec.kind, spec, attack, params.kind_params.get(spec.kind, {}), own_rng)
+        return behaviours
+
     def _add_vehicles(self, population: Population) -> tuple[np.ndarray, np.ndarray]:
         """Add every vehicle to SUMO; returns their lengths and widths [m] in population order."""
         sumo = self.sim.sumo
         sizes = {}
         lengths, widths = [], []
         for spec in population.vehicles:
-            vtype = "ego" if spec.role == "ego" else "honest"
+            if spec.role == "adversary":
+                vtype = self._adversaries[spec.vehicle_id].vtype
+            else:
+                vtype = "ego" if spec.role == "ego" else "honest"
             if vtype not in sizes:
                 sizes[vtype] = (sumo.vehicletype.getLength(vtype), sumo.vehicletype.getWidth(vtype))
             speed = "desired" if spec.depart_speed_mps is None else f"{spec.depart_speed_mps:.2f}"
@@ -316,6 +369,8 @@ class IntersectionEnv(ParallelEnv):
             self._on_collisions(collisions, now)
         self.channel.step(self._step_index, now, ids, self._slots, state)
         self._watch_egos(ids, state, now)
+        if self._adversaries:
+            self._drive_adversaries(ids)
         for listener in self._step_listeners:
             listener(self)
 
@@ -336,6 +391,20 @@ class IntersectionEnv(ParallelEnv):
                 if track is not None and track.active:
                     track.outcome, track.finished_at_s = "collision", now
                     track.partner, track.partner_kind = other, self.role_of(other)
+
+    def _drive_adversaries(self, ids) -> None:
+        """Adversaries act on entering the road and at every decision instant."""
+        if self._adversaries_waiting:
+            for vehicle_id in sorted(v for v in self._adversaries_waiting if v in ids):
+                self._adversaries_waiting.discard(vehicle_id)
+                self._adversaries[vehicle_id].on_insert(self)
+        decision_instant = self._step_index % self.steps_per_action == 0
+        for vehicle_id, behaviour in self._adversaries.items():
+            if vehicle_id in ids:
+                if behaviour.acts_every_step:
+                    behaviour.on_step(self)
+                if decision_instant:
+                    behaviour.control(self)
 
     def _position_before(self, vehicle_id: str) -> tuple[float, float] | None:
         """Where a vehicle's front was one SUMO step ago [m], if it was on the road."""
@@ -396,7 +465,9 @@ class IntersectionEnv(ParallelEnv):
         own[1:] = track.last_row
         table, own_slot = self.channel.table_of(agent)
         fresh_after = self._now() - self.config.channel.timeout_s - 1e-9
-        frame = self.layout.frame(own, table, fresh_after, own_slot, self._is_agent_slot)
+        detector = self.channel.detector
+        suspicion = detector.suspicion() if detector is not None else self._no_suspicion
+        frame = self.layout.frame(own, table, fresh_after, own_slot, self._is_agent_slot, suspicion)
         k = self.config.observation.frame_stack
         if k == 1:
             return frame

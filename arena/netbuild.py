@@ -10,6 +10,7 @@ and the input paths, and compares the rest byte for byte.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -29,15 +30,17 @@ NETCONVERT_OPTIONS = (
 def build_net(scenario: Scenario, output: Path) -> None:
     """Run netconvert on the scenario's plain XML sources, writing ``output``."""
     sources = scenario.source_files
+    # Relative names, run in the scenario folder: netconvert copies its inputs into the net's
+    # header comment, and a committed net should not carry this machine's paths.
     cmd = [
         sumo_binary("netconvert"),
-        "--node-files", str(sources["nodes"]),
-        "--edge-files", str(sources["edges"]),
-        "--connection-files", str(sources["connections"]),
+        "--node-files", sources["nodes"].name,
+        "--edge-files", sources["edges"].name,
+        "--connection-files", sources["connections"].name,
         *NETCONVERT_OPTIONS,
-        "--output-file", str(output),
+        "--output-file", os.path.relpath(Path(output).resolve(), scenario.directory),
     ]
-    result = subprocess.run(cmd, capture_output=True, text=True)
+    result = subprocess.run(cmd, capture_output=True, text=True, cwd=scenario.directory)
     if result.returncode != 0:
         raise RuntimeError(f"netconvert failed for scenario {scenario.name!r}:\n{result.stderr.strip()}")
 

@@ -37,7 +37,7 @@ class ObservationLayout:
         names = ["v", "x", "y"]
         for extra in config.extra_fields:
             names += {"heading": ["heading_sin", "heading_cos"], "signals": ["signal_right", "signal_left"],
-                      "present": ["present"]}[extra]
+                      "present": ["present"], "suspicion": ["suspicion"]}[extra]
         self.field_names = tuple(names)
         self._codes = np.array([_CODE[name] for name in names], dtype=np.int64)
         self.fields_per_slot = len(names)
@@ -57,7 +57,7 @@ class ObservationLayout:
         }
 
     def frame(self, own_cam: np.ndarray, table: np.ndarray, fresh_after_s: float, own_slot: int,
-              is_agent_slot: np.ndarray) -> np.ndarray:
+              is_agent_slot: np.ndarray, suspicion: np.ndarray) -> np.ndarray:
         """One frame for an ego from its own state and its neighbour table.
 
         Args:
@@ -66,19 +66,20 @@ class ObservationLayout:
             fresh_after_s: entries with an older time are expired [s].
             own_slot: the ego's own slot in the table (skipped).
             is_agent_slot: (slots,) True for fellow egos.
+            suspicion: (slots,) the share of each sender's CAMs that failed a plausibility check.
         """
-        return _frame(own_cam, table, fresh_after_s, own_slot, is_agent_slot, self.max_other_egos,
+        return _frame(own_cam, table, fresh_after_s, own_slot, is_agent_slot, suspicion, self.max_other_egos,
                       self.config.max_vehicles, self._codes, self.speed_scale, self.position_scale,
                       self.centre[0], self.centre[1])
 
 
 # Field codes of the frame kernel, in the order ObservationLayout lists field names.
 _CODE = {"v": 0, "x": 1, "y": 2, "heading_sin": 3, "heading_cos": 4, "signal_right": 5, "signal_left": 6,
-         "present": 7}
+         "present": 7, "suspicion": 8}
 
 
 @njit(cache=True)
-def _encode(row, codes, speed_scale, position_scale, cx, cy, out):
+def _encode(row, suspicion, codes, speed_scale, position_scale, cx, cy, out):
     for k in range(len(codes)):
         code = codes[k]
         if code == 0:
@@ -95,17 +96,19 @@ def _encode(row, codes, speed_scale, position_scale, cx, cy, out):
             out[k] = 1.0 if (int(row[SIGNALS]) & SIGNAL_RIGHT) else 0.0
         elif code == 6:
             out[k] = 1.0 if (int(row[SIGNALS]) & SIGNAL_LEFT) else 0.0
-        else:
+        elif code == 7:
             out[k] = 1.0
+        else:
+            out[k] = suspicion
 
 
 @njit(cache=True)
-def _frame(own, table, fresh_after_s, own_slot, is_agent_slot, max_other_egos, max_vehicles, codes,
+def _frame(own, table, fresh_after_s, own_slot, is_agent_slot, suspicion, max_other_egos, max_vehicles, codes,
            speed_scale, position_scale, cx, cy):
     fields = len(codes)
     frame = np.zeros((1 + max_other_egos + max_vehicles, fields), dtype=np.float32)
     buffer = np.empty(fields)
-    _encode(own, codes, speed_scale, position_scale, cx, cy, buffer)
+    _encode(own, 0.0, codes, speed_scale, position_scale, cx, cy, buffer)
     frame[0, :] = buffer
     n = len(table)
     distance = np.full(n, np.inf)
@@ -127,6 +130,6 @@ def _frame(own, table, fresh_after_s, own_slot, is_agent_slot, max_other_egos, m
                 continue
             row = 1 + max_other_egos + vehicles_filled
             vehicles_filled += 1
-        _encode(table[s], codes, speed_scale, position_scale, cx, cy, buffer)
+        _encode(table[s], suspicion[s], codes, speed_scale, position_scale, cx, cy, buffer)
         frame[row, :] = buffer
     return frame.reshape(-1)

@@ -40,12 +40,16 @@ class VehicleSpec:
     route_id: str
     depart_s: float
     depart_speed_mps: float | None = None
+    kind: str | None = None    # an adversary's kind (registered name)
+    attack: str | None = None  # an adversary's CAM attack (registered name), None: it tells the truth
 
     def __post_init__(self) -> None:
         if self.role not in ROLES:
             raise ValueError(f"role: {self.role!r} is not one of {ROLES}")
         if self.depart_s < 0:
             raise ValueError(f"depart_s: must be >= 0, got {self.depart_s}")
+        if (self.role == "adversary") != (self.kind is not None):
+            raise ValueError(f"kind: an adversary needs a kind and only an adversary has one ({self.vehicle_id})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,7 +65,12 @@ class Population:
 
 
 def adversary_count(sigma: float, n_total: int, n_non_ego: int) -> int:
-    """|M| for share ``sigma`` of ``n_total`` vehicles: round half up, capped at ``n_non_ego``."""
+    """|M| for share ``sigma`` of ``n_total`` vehicles: round half up, capped at ``n_non_ego``.
+
+    sigma = |M| / |N| with N every vehicle of the episode, egos included (Sec. IV-A), so
+    |M| = sigma * |N| rounded half up (0.5 -> 1): the count whose share is nearest to sigma,
+    ties towards more adversaries. Only non-ego vehicles can be adversaries, so a sigma that
+    asks for more (sigma > |non-egos| / |N|) gets every non-ego vehicle."""
     if not 0.0 <= sigma <= 1.0:
         raise ValueError(f"sigma: the adversary share |M|/|N| must be in [0, 1], got {sigma}")
     return min(int(math.floor(sigma * n_total + 0.5)), n_non_ego)
@@ -104,4 +113,38 @@ def sample_population(
         honest.append((round(depart, 1), movement.route_id))
     honest.sort()
     vehicles += [VehicleSpec(f"veh_{i}", "honest", route, depart) for i, (depart, route) in enumerate(honest)]
+    return Population(tuple(vehicles))
+
+
+def assign_adversaries(
+    population: Population,
+    rng: np.random.Generator,
+    *,
+    sigma: float,
+    mix: dict[str, float],
+    attack_mixes: dict[str, dict[str, float]],
+) -> Population:
+    """Turn ``adversary_count`` of the non-ego vehicles into adversaries, chosen with ``rng``.
+
+    Each adversary's kind is drawn from ``mix`` (kind -> weight) and its CAM attack from
+    ``attack_mixes[kind]`` (attack -> weight; an empty mix means it tells the truth). Draws
+    nothing from ``rng`` when the count is 0, so sigma = 0 leaves the honest episode as it was.
+    """
+    others = [i for i, v in enumerate(population.vehicles) if v.role != "ego"]
+    n_adv = adversary_count(sigma, len(population.vehicles), len(others))
+    if n_adv == 0:
+        return population
+    chosen = sorted(int(i) for i in rng.choice(others, size=n_adv, replace=False))
+    kinds = sorted(mix)
+    weights = np.array([mix[k] for k in kinds], dtype=float)
+    vehicles = list(population.vehicles)
+    for index in chosen:
+        kind = kinds[int(rng.choice(len(kinds), p=weights / weights.sum()))]
+        attack_mix = attack_mixes.get(kind) or {}
+        attack = None
+        if attack_mix:
+            names = sorted(attack_mix)
+            attack_weights = np.array([attack_mix[a] for a in names], dtype=float)
+            attack = names[int(rng.choice(len(names), p=attack_weights / attack_weights.sum()))]
+        vehicles[index] = dataclasses.replace(vehicles[index], role="adversary", kind=kind, attack=attack)
     return Population(tuple(vehicles))

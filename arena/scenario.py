@@ -65,6 +65,10 @@ class Scenario:
     def movements_from(self, arm: str) -> tuple[Movement, ...]:
         return tuple(m for m in self.movements if m.from_arm == arm)
 
+    def turn_of(self, route_id: str) -> str:
+        """"left", "straight" or "right" for a route id."""
+        return next(m.turn for m in self.movements if m.route_id == route_id)
+
 
 def scenarios_root() -> Path:
     """The installed ``sumo_nets`` folder."""

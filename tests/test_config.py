@@ -15,9 +15,29 @@ def test_sigma_outside_unit_interval(sigma):
     assert not libsumo.simulation.isLoaded()
 
 
-def test_sigma_above_zero_needs_adversaries():
-    with pytest.raises(ConfigError, match="no adversary kinds are installed"):
-        arena.parallel_env(sigma=0.3)
+def test_unknown_adversary_kind():
+    with pytest.raises(ConfigError, match=r"adversaries.mix: unknown adversary kind 'sneaky'; known: \['active_evident'"):
+        arena.parallel_env(sigma=0.3, adversaries={"mix": {"sneaky": 1.0}})
+
+
+def test_unknown_cam_attack():
+    with pytest.raises(ConfigError, match="adversaries.attacks: unknown CAM attack 'teleport'"):
+        arena.parallel_env(sigma=0.3, adversaries={"attacks": {"passive_non_evident": {"teleport": 1.0}}})
+
+
+def test_bad_attack_parameter_names_the_field():
+    with pytest.raises(ConfigError, match="adversaries.attack_params.stale.delay: unknown config key"):
+        arena.parallel_env(sigma=0.3, adversaries={"attack_params": {"stale": {"delay": 2.0}}})
+
+
+def test_passive_adversaries_refuse_implausible_attacks():
+    with pytest.raises(ConfigError, match="random_pos_offset.*makes implausible claims"):
+        arena.parallel_env(sigma=0.3, adversaries={"attacks": {"passive_non_evident": {"random_pos_offset": 1.0}}})
+
+
+def test_suspicion_field_needs_the_suspicion_defence():
+    with pytest.raises(ConfigError, match="suspicion"):
+        arena.parallel_env(observation={"extra_fields": ["suspicion"]})
 
 
 def test_unknown_key_suggests_the_right_one():

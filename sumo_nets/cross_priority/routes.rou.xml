@@ -3,6 +3,9 @@
 <routes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/routes_file.xsd">
     <!-- SUMO's own driver, kept at or under the speed limit (speedFactor capped at 1.0). -->
     <vType id="honest" vClass="passenger" length="5.00" width="1.80" minGap="2.50" accel="2.60" decel="4.50" emergencyDecel="9.00" sigma="0.50" speedFactor="normc(0.95,0.05,0.80,1.00)" color="0.6,0.6,0.6"/>
+    <!-- Adversaries that break rules (scripted active-evident, learned attackers): no dawdling; their speed factor
+         and speed mode are set when they enter. Passive adversaries drive as "honest". -->
+    <vType id="adversary" vClass="passenger" length="5.00" width="1.80" minGap="2.50" accel="3.00" decel="4.50" emergencyDecel="9.00" sigma="0.00" speedFactor="1.00" color="0.9,0.1,0.1"/>
     <!-- RL-controlled: no dawdling (sigma 0) so the policy alone sets the speed. -->
     <vType id="ego" vClass="passenger" length="5.00" width="1.80" minGap="2.50" accel="3.00" decel="4.50" emergencyDecel="9.00" sigma="0.00" speedFactor="1.00" color="0.1,0.4,1.0"/>
     <route id="N_E" edges="N_in E_out"/>  <!-- left -->

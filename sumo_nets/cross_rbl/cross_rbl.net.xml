@@ -1,16 +1,16 @@
 <?xml version="1.0" encoding="UTF-8"?>
 
-<!-- generated on 2026-12-12T07:54:31.655327+00:00 by Eclipse SUMO netconvert 1.28.0
+<!-- generated on 2026-12-12T08:27:53.518021+00:00 by Eclipse SUMO netconvert 1.28.0
 <netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
 
     <input>
-        <node-files value="/work/main/sumo_nets/cross_rbl/nodes.nod.xml"/>
-        <edge-files value="/work/main/sumo_nets/cross_rbl/edges.edg.xml"/>
-        <connection-files value="/work/main/sumo_nets/cross_rbl/connections.con.xml"/>
+        <node-files value="nodes.nod.xml"/>
+        <edge-files value="edges.edg.xml"/>
+        <connection-files value="connections.con.xml"/>
     </input>
 
     <output>
-        <output-file value="/work/main/sumo_nets/cross_rbl/cross_rbl.net.xml"/>
+        <output-file value="cross_rbl.net.xml"/>
     </output>
 
     <processing>

@@ -1,0 +1,103 @@
+"""Active-evident adversary (Sec. III-B): hunts an ego in the open, breaking rules to do it.
+
+At every decision instant it looks at the egos still driving their test, keeps those whose
+movement meets its own (a conflict point from the net's junction paths,
+``arena.junction.NetGeometry.conflict_point``) and that have not passed that point yet, and
+targets the one whose arrival there it can best match. It then sets its speed so that it reaches
+the conflict point when that ego does (its distance over the ego's time to the point), up to
+``speed_factor`` times the limit, ignoring right of way (speed mode 39: it still will not
+rear-end the car in front, which would not serve its aim). With no target it drives at the limit.
+It may show a turn signal for a turn it does not take (``fake_signal_prob``, drawn once at
+spawn; the blinker is really shown, so others can see it), and its CAMs carry implausible
+claims (default: a mix of the non-plausible attacks of ``adversaries.attacks``).
+Its parameters tune how hard it tries to collide with an ego.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from arena.junction import movement_edges
+from arena.registry import AdversaryBehaviour
+
+SPEED_MODE_RUTHLESS = 39  # safe speed to the leader, accel/decel limits; junction right of way ignored
+SIGNAL_RIGHT, SIGNAL_LEFT = 1, 2
+MIN_APPROACH_SPEED_MPS = 2.0  # it creeps rather than stops while it waits for its target
+
+
+class ActiveEvident(AdversaryBehaviour):
+    vtype = "adversary"
+    default_attacks = {"random_pos_offset": 1.0, "eventual_stop": 1.0, "const_speed_offset": 1.0,
+                       "data_replay": 1.0}
+
+    @dataclasses.dataclass(frozen=True)
+    class Params:
+        speed_factor: float = 1.3
+        """Top speed as a multiple of the limit (> 1 means it speeds)."""
+        fake_signal_prob: float = 0.5
+        """Chance, drawn at spawn, that it shows the blinker of a turn it does not take."""
+
+        def __post_init__(self):
+            if self.speed_factor <= 0:
+                raise ValueError(f"speed_factor: must be positive, got {self.speed_factor}")
+            if not 0.0 <= self.fake_signal_prob <= 1.0:
+                raise ValueError(f"fake_signal_prob: must be in [0, 1], got {self.fake_signal_prob}")
+
+    def __init__(self, spec, attack, params: Params, rng: np.random.Generator) -> None:
+        super().__init__(spec.vehicle_id, attack)
+        self.params = params
+        self.movement = movement_edges(spec.route_id)
+        self.route_id = spec.route_id
+        self.fake_signal = None
+        if rng.random() < params.fake_signal_prob:
+            # a blinker for the other side than it turns (or for any turn, when going straight)
+            self.fake_signal = SIGNAL_LEFT if rng.random() < 0.5 else SIGNAL_RIGHT
+        self.target: str | None = None
+
+    def on_insert(self, env) -> None:
+        vehicle = env.sim.sumo.vehicle
+        vehicle.setSpeedMode(self.vehicle_id, SPEED_MODE_RUTHLESS)
+        vehicle.setSpeedFactor(self.vehicle_id, self.params.speed_factor)
+        self._turn = env.scenario.turn_of(self.route_id)
+        if self.fake_signal is not None:
+            true_bit = {"left": SIGNAL_LEFT, "right": SIGNAL_RIGHT}.get(self._turn)
+            if self.fake_signal == true_bit:
+                self.fake_signal = SIGNAL_LEFT if true_bit == SIGNAL_RIGHT else SIGNAL_RIGHT
+
+    def on_step(self, env) -> None:
+        if self.fake_signal is not None:
+            env.sim.sumo.vehicle.setSignals(self.vehicle_id, self.fake_signal)
+
+    def control(self, env) -> None:
+        me = env.vehicle_row(self.vehicle_id)
+        if me is None:
+            return
+        limit = env.scenario.speed_limit_mps
+        best = None
+        for agent, route_id, ego in env.active_egos():
+            if ego is None:
+                continue
+            point = env.geometry.conflict_point(self.movement, movement_edges(route_id))
+            if point is None or not _ahead(me, point) or not _ahead(ego, point):
+                continue
+            ego_time = math.hypot(point[0] - ego[0], point[1] - ego[1]) / max(ego[2], 0.1)
+            my_distance = math.hypot(point[0] - me[0], point[1] - me[1])
+            speed = my_distance / max(ego_time, 1e-3)
+            mismatch = abs(speed - min(max(speed, MIN_APPROACH_SPEED_MPS), limit * self.params.speed_factor))
+            if best is None or mismatch < best[0]:
+                best = (mismatch, agent, speed)
+        if best is None:
+            self.target = None
+            env.sim.sumo.vehicle.setSpeed(self.vehicle_id, limit * self.params.speed_factor)
+            return
+        _, self.target, speed = best
+        speed = min(max(speed, MIN_APPROACH_SPEED_MPS), limit * self.params.speed_factor)
+        env.sim.sumo.vehicle.setSpeed(self.vehicle_id, speed)
+
+
+def _ahead(row: np.ndarray, point: tuple[float, float]) -> bool:
+    """True if ``point`` lies ahead of a vehicle's front along its heading."""
+    rad = math.radians(row[3])
+    return (point[0] - row[0]) * math.sin(rad) + (point[1] - row[1]) * math.cos(rad) > 0.0

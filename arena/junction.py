@@ -1,0 +1,123 @@
+"""Geometry of a scenario's net, read once from its ``.net.xml``: lanes and movement paths.
+
+* every lane's centre line and width, for the on-road check of claimed positions
+  (:meth:`NetGeometry.distance_off_road`);
+* every movement's path through the junction, the chain of internal lanes SUMO drives it on,
+  and from two paths their *conflict point*: where they first cross, or where they merge onto
+  the same exit (:meth:`NetGeometry.conflict_point`); movements that never meet have none;
+* the network entries (the start of each approach), where vehicles appear.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+
+def _shape(text: str) -> np.ndarray:
+    return np.array([[float(v) for v in point.split(",")] for point in text.split()])
+
+
+def _segment_intersection(p1, p2, q1, q2):
+    """The point where segments p1-p2 and q1-q2 cross, or None."""
+    d1, d2 = p2 - p1, q2 - q1
+    denom = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(denom) < 1e-12:
+        return None
+    t = ((q1[0] - p1[0]) * d2[1] - (q1[1] - p1[1]) * d2[0]) / denom
+    u = ((q1[0] - p1[0]) * d1[1] - (q1[1] - p1[1]) * d1[0]) / denom
+    if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+        return p1 + t * d1
+    return None
+
+
+class NetGeometry:
+    """Lanes, movement paths and conflict points of one net file."""
+
+    def __init__(self, net_file: str | Path) -> None:
+        root = ET.parse(net_file).getroot()
+        self.lane_shapes: dict[str, np.ndarray] = {}
+        self.lane_widths: dict[str, float] = {}
+        self.lane_edge: dict[str, str] = {}
+        for edge in root.iter("edge"):
+            for lane in edge.iter("lane"):
+                self.lane_shapes[lane.get("id")] = _shape(lane.get("shape"))
+                self.lane_widths[lane.get("id")] = float(lane.get("width", 3.2))
+                self.lane_edge[lane.get("id")] = edge.get("id")
+        # (from edge, to edge) -> first via lane; internal edge -> next via lane
+        self._via: dict[tuple[str, str], str] = {}
+        for c in root.iter("connection"):
+            via = c.get("via")
+            if via is not None:
+                self._via.setdefault((c.get("from"), c.get("to")), via)
+        segments = []
+        for lane_id, shape in self.lane_shapes.items():
+            for a, b in zip(shape[:-1], shape[1:]):
+                segments.append((*a, *b, self.lane_widths[lane_id] / 2.0))
+        self.segments = np.array(segments)  # (k, 5): ax, ay, bx, by, half width
+        self.entries = np.array([shape[0] for lane_id, shape in self.lane_shapes.items()
+                                 if self.lane_edge[lane_id].endswith("_in")])
+
+    def junction_path(self, in_edge: str, out_edge: str) -> np.ndarray:
+        """The polyline of the internal lanes that lead from ``in_edge`` to ``out_edge``."""
+        lane = self._via.get((in_edge, out_edge))
+        if lane is None:
+            raise ValueError(f"no connection from {in_edge} to {out_edge} in the net")
+        points = [self.lane_shapes[lane]]
+        while True:
+            nxt = self._via.get((self.lane_edge[lane], out_edge))
+            if nxt is None:
+                break
+            lane = nxt
+            points.append(self.lane_shapes[lane][1:])
+        return np.concatenate(points)
+
+    @functools.lru_cache(maxsize=None)
+    def conflict_point(self, movement_a: tuple[str, str], movement_b: tuple[str, str]) -> tuple[float, float] | None:
+        """Where two movements (in edge, out edge) first meet along ``movement_a``'s path, or None."""
+        if movement_a[0] == movement_b[0]:
+            return None  # same approach: a queue, not a crossing
+        path_a, path_b = self.junction_path(*movement_a), self.junction_path(*movement_b)
+        for p1, p2 in zip(path_a[:-1], path_a[1:]):
+            best = None
+            for q1, q2 in zip(path_b[:-1], path_b[1:]):
+                point = _segment_intersection(p1, p2, q1, q2)
+                if point is not None and (best is None or np.hypot(*(point - p1)) < np.hypot(*(best - p1))):
+                    best = point
+            if best is not None:
+                return float(best[0]), float(best[1])
+        if movement_a[1] == movement_b[1]:
+            return tuple(float(v) for v in path_a[-1])  # they merge onto the same exit
+        return None
+
+    def distance_off_road(self, x: float, y: float) -> float:
+        """How far (x, y) lies outside every lane [m]; 0 on a lane."""
+        return float(_off_road(self.segments, x, y))
+
+
+def _off_road(segments: np.ndarray, x: float, y: float) -> float:
+    a, b, half = segments[:, 0:2], segments[:, 2:4], segments[:, 4]
+    ab = b - a
+    t = np.clip(np.einsum("kd,kd->k", np.array([x, y]) - a, ab) / np.maximum(np.einsum("kd,kd->k", ab, ab), 1e-12), 0, 1)
+    closest = a + t[:, None] * ab
+    distance = np.hypot(x - closest[:, 0], y - closest[:, 1]) - half
+    return max(0.0, float(distance.min()))
+
+
+@functools.lru_cache(maxsize=None)
+def net_geometry(net_file: str) -> NetGeometry:
+    """The geometry of a net file, read once per process."""
+    return NetGeometry(net_file)
+
+
+def movement_edges(route_id: str) -> tuple[str, str]:
+    """(in edge, out edge) of a route id ``FROM_TO``."""
+    from_arm, to_arm = route_id.split("_")
+    return f"{from_arm}_in", f"{to_arm}_out"
+
+
+def distance(p, q) -> float:
+    return math.hypot(p[0] - q[0], p[1] - q[1])
