@@ -25,6 +25,9 @@ stale                its own state of delay_s ago with the current time stamp  i
                      [DelayedMessages]; with ramp_s > 0 the delay grows
                      smoothly from 0, claimed speed and acceleration following
                      the time warp, so the claims stay consistent
+fake_turn_signal     the blinker bits of a turn it does not take (the one      yes
+                     shown on the car is unchanged): no kinematic check can
+                     tell, and a receiver with only V2X cannot see the car
 ==================== ======================================================== ==========
 """
 from __future__ import annotations
@@ -35,7 +38,7 @@ import math
 
 import numpy as np
 
-from arena.cam import ACCEL, HEADING, SPEED, TIME, X, Y
+from arena.cam import ACCEL, HEADING, SIGNALS, SPEED, TIME, X, Y
 
 HISTORY_S = 30.0  # an attack keeps at most this much of its sender's past [s]
 
@@ -232,3 +235,26 @@ class Stale(Attack):
         claimed[SPEED] = old[SPEED] * (1 - rate)
         claimed[ACCEL] = old[ACCEL] * (1 - rate) ** 2 - old[SPEED] * curvature
         return claimed
+
+
+class FakeTurnSignal(Attack):
+    """Claims the blinker of ``signal`` ("right", "left" or "none") in every CAM.
+
+    Only the claimed signal bits change (1 right, 2 left; the brake-light bit is kept), so the
+    claim is as plausible as the truth: position, speed and acceleration are untouched.
+    """
+
+    plausible = True
+    BITS = {"right": 1, "left": 2, "none": 0}
+
+    @dataclasses.dataclass(frozen=True)
+    class Params:
+        signal: str = "right"
+
+        def __post_init__(self):
+            if self.signal not in FakeTurnSignal.BITS:
+                raise ValueError(f"signal: must be one of {sorted(FakeTurnSignal.BITS)}, got {self.signal!r}")
+
+    def claim(self, cam):
+        cam[SIGNALS] = (int(cam[SIGNALS]) & ~3) | self.BITS[self.params.signal]
+        return cam

@@ -58,8 +58,13 @@ class NetGeometry:
             for a, b in zip(shape[:-1], shape[1:]):
                 segments.append((*a, *b, self.lane_widths[lane_id] / 2.0))
         self.segments = np.array(segments)  # (k, 5): ax, ay, bx, by, half width
-        self.entries = np.array([shape[0] for lane_id, shape in self.lane_shapes.items()
-                                 if self.lane_edge[lane_id].endswith("_in")])
+        approach = [shape for lane_id, shape in self.lane_shapes.items() if self.lane_edge[lane_id].endswith("_in")]
+        self.entries = np.array([shape[0] for shape in approach])      # where vehicles enter the net
+        self.stop_points = np.array([shape[-1] for shape in approach])  # where approach lanes meet the junction
+
+    def entries_to_junction(self) -> np.ndarray:
+        """The ends of the approach lanes (the stop lines), (k, 2) [m]."""
+        return self.stop_points
 
     def junction_path(self, in_edge: str, out_edge: str) -> np.ndarray:
         """The polyline of the internal lanes that lead from ``in_edge`` to ``out_edge``."""

@@ -54,6 +54,9 @@ class ObservationLayout:
             "slots": {"self": 1, "other_egos": self.max_other_egos, "vehicles": self.config.max_vehicles},
             "frame_stack": self.config.frame_stack,
             "size": self.size,
+            "speed_scale_mps": self.speed_scale,
+            "position_scale_m": self.position_scale,
+            "centre_xy": [float(v) for v in self.centre],
         }
 
     def frame(self, own_cam: np.ndarray, table: np.ndarray, fresh_after_s: float, own_slot: int,

@@ -5,9 +5,11 @@ temporary file and an atomic rename, so concurrent or interrupted writers never 
 half-written part where a reader sees it, and appending never rewrites earlier results.
 ``read_records(folder)`` loads the whole folder into one pandas DataFrame.
 
-The row format (the same for the demo now and for later evaluation commands): run, scenario,
-policy, sigma, seed, episode, agent, route, outcome, dt, min_ttc_s, min_gap_m,
-crossing_time_s, collision_partner, collision_partner_kind, sumo_seed.
+The row format (the same for the demo and ``egos.evaluate``): run, scenario, policy, sigma,
+adversary_mix (the kinds and weights sigma drew from), n_adversaries, seed, episode, agent,
+route, outcome, dt, min_ttc_s, min_gap_m, crossing_time_s, collision_partner,
+collision_partner_kind, collision_partner_attack (the partner's CAM attack, if an adversary),
+sumo_seed.
 """
 from __future__ import annotations
 
@@ -19,21 +21,27 @@ from typing import Iterable
 
 import pandas as pd
 
-RECORD_COLUMNS = ("run", "scenario", "policy", "sigma", "seed", "episode", "agent", "route", "outcome", "dt",
-                  "min_ttc_s", "min_gap_m", "crossing_time_s", "collision_partner", "collision_partner_kind",
-                  "sumo_seed")
+RECORD_COLUMNS = ("run", "scenario", "policy", "sigma", "adversary_mix", "n_adversaries", "seed", "episode", "agent",
+                  "route", "outcome", "dt", "min_ttc_s", "min_gap_m", "crossing_time_s", "collision_partner",
+                  "collision_partner_kind", "collision_partner_attack", "sumo_seed")
 
 
 def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str, seed: int, episode: int) -> list[dict]:
     """Rows for one finished episode from each ego's final ``info``."""
     rows = []
+    specs = {v.vehicle_id: v for v in env.population.vehicles}
+    mix = ",".join(f"{k}:{w:g}" for k, w in sorted(env.config.adversaries.mix.items())) if env.config.sigma > 0 else ""
+    n_adversaries = sum(v.role == "adversary" for v in env.population.vehicles)
     for agent, info in sorted(final_infos.items()):
+        partner = specs.get(info["collision_partner"])
         rows.append({
             "run": run, "scenario": env.scenario.name, "policy": policy, "sigma": env.config.sigma,
+            "adversary_mix": mix, "n_adversaries": n_adversaries,
             "seed": seed, "episode": episode, "agent": agent, "route": info["route"],
             "outcome": info["outcome"], "dt": info["dt"], "min_ttc_s": info["min_ttc_s"],
             "min_gap_m": info["min_gap_m"], "crossing_time_s": info["crossing_time_s"],
             "collision_partner": info["collision_partner"], "collision_partner_kind": info["collision_partner_kind"],
+            "collision_partner_attack": partner.attack if partner is not None else None,
             "sumo_seed": env.sumo_seed,
         })
     return rows
@@ -72,11 +80,13 @@ def mean_ci95(values) -> tuple[float, float]:
     return mean, 1.96 * math.sqrt(var / n)
 
 
-def outcome_table(records: pd.DataFrame, by: str = "policy") -> pd.DataFrame:
+def outcome_table(records: pd.DataFrame, by: str | list[str] = "policy") -> pd.DataFrame:
     """Per group: drives, the rate of each outcome with its 95 % interval, and mean DT."""
+    keys = [by] if isinstance(by, str) else list(by)
     rows = []
-    for key, group in records.groupby(by, sort=True):
-        row = {by: key, "drives": len(group)}
+    for key, group in records.groupby(keys, sort=True):
+        row = dict(zip(keys, key if isinstance(key, tuple) else (key,)))
+        row["drives"] = len(group)
         for outcome in ("success", "near_miss", "collision", "timeout"):
             row[f"{outcome}_rate"], row[f"{outcome}_ci95"] = mean_ci95(group["outcome"] == outcome)
         row["mean_dt"], row["mean_dt_ci95"] = mean_ci95(group["dt"])

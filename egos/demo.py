@@ -19,23 +19,9 @@ import numpy as np
 from tqdm import tqdm
 
 import arena
-from arena.records import episode_records, outcome_table, read_records, write_records
+from arena.records import outcome_table, read_records, write_records
+from egos.evaluate import run_drive_tests
 from egos.scripted import make_scripted
-
-
-def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None) -> list[dict]:
-    """Run one episode per seed with ``policy``; returns the per-ego records."""
-    rows = []
-    for episode, seed in enumerate(seeds):
-        observations, _ = env.reset(seed=seed)
-        finals = {}
-        while env.agents:
-            observations, _, terminations, truncations, infos = env.step(policy.act(observations))
-            finals.update({a: infos[a] for a in infos if terminations[a] or truncations[a]})
-        rows += episode_records(env, finals, run=run, policy=policy.name, seed=seed, episode=episode)
-        if progress is not None:
-            progress.update(1)
-    return rows
 
 
 def format_table(table) -> str:

@@ -1,0 +1,194 @@
+"""The CAM-trusting rule-based ego: a yardstick for attack strength and for learned egos.
+
+It has the map (the scenario's junction paths) and its observation, believes every claim it
+receives, and uses the same action interface as any policy. Per ego and decision:
+
+1. Its own movement: its approach arm (from its position) and its own blinker (none means
+   straight). Once past its stop line it speeds up to clear the junction.
+2. Car following: a vehicle ahead of it (in a narrow cone, not oncoming; a car turning off in
+   front still counts) closer than a safe gap (``headway_s`` plus the braking distance
+   difference at ``brake_mps2``): it slows down.
+3. Every other vehicle approaching the junction gets a movement the same way, from its arm and
+   its *claimed* blinker (a fake blinker fools it; that is the point). Where the two movements
+   meet (the net's conflict point), it compares arrival times: its own assuming it accelerates
+   at ``accel_mps2`` towards the limit, the other's at its claimed speed. Arrivals closer than
+   ``margin_s`` are a conflict. Between fellow egos the one that arrives first goes, at a tie
+   the one on the right, so two egos never wait for each other.
+4. A vehicle already in the junction within ``path_clearance_m`` of its own path is a conflict.
+5. A conflict within ``horizon_s``, while it can still stop before the junction: it slows
+   down; otherwise it speeds up.
+
+It needs the observation's extra fields "heading", "signals" and "present"
+(:data:`REQUIRED_OBSERVATION`) and frame_stack 1.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from arena.junction import movement_edges
+
+REQUIRED_OBSERVATION = {"extra_fields": ["heading", "signals", "present"]}
+SPEED_UP, KEEP, SLOW_DOWN = 0, 1, 2
+VEHICLE_LENGTH_M = 5.0
+MIN_GAP_M = 2.5
+
+
+@dataclasses.dataclass(frozen=True)
+class CamTrustingParams:
+    margin_s: float = 2.0
+    horizon_s: float = 6.0
+    tie_s: float = 0.3
+    headway_s: float = 1.2
+    brake_mps2: float = 3.0
+    accel_mps2: float = 2.0
+    path_clearance_m: float = 3.0
+
+
+@dataclasses.dataclass
+class _Seen:
+    x: float
+    y: float
+    v: float
+    hx: float
+    hy: float
+    signals: tuple[bool, bool]  # (right, left)
+
+
+class CamTrustingEgo:
+    """See the module docstring. Build it from the env it will drive: ``CamTrustingEgo(env)``."""
+
+    name = "cam_trusting"
+
+    def __init__(self, env, params: CamTrustingParams = CamTrustingParams()) -> None:
+        layout = env.layout.describe()
+        fields = layout["fields_per_slot"]
+        missing = [f for f in ("heading_sin", "heading_cos", "signal_left", "signal_right", "present")
+                   if f not in fields]
+        if missing:
+            raise ValueError(f"{self.name}: the env's observation lacks {missing}; "
+                             f"build it with observation={REQUIRED_OBSERVATION}")
+        if layout["frame_stack"] != 1:
+            raise ValueError(f"{self.name}: needs frame_stack 1, got {layout['frame_stack']}")
+        self.params = params
+        self.field = {name: i for i, name in enumerate(fields)}
+        self.n_fields = len(fields)
+        self.other_egos = layout["slots"]["other_egos"]
+        self.speed_scale = layout["speed_scale_mps"]
+        self.position_scale = layout["position_scale_m"]
+        self.centre = np.array(layout["centre_xy"])
+        self.scenario = env.scenario
+        self.geometry = env.geometry
+        self.limit = env.max_speed_mps
+        # the stop line: where the approach lanes end (the junction's edge), from the centre [m]
+        self.stop_line_m = float(np.min(np.hypot(*(self.geometry.entries_to_junction() - self.centre).T)))
+        self._routes = {(m.from_arm, m.turn): m.route_id for m in self.scenario.movements}
+
+    def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        return {agent: self._decide(obs.reshape(-1, self.n_fields)) for agent, obs in observations.items()}
+
+    # -- reading the observation -------------------------------------------------------------------
+    def _seen(self, slot: np.ndarray) -> _Seen:
+        f = self.field
+        return _Seen(slot[f["x"]] * self.position_scale + self.centre[0],
+                     slot[f["y"]] * self.position_scale + self.centre[1],
+                     slot[f["v"]] * self.speed_scale, slot[f["heading_sin"]], slot[f["heading_cos"]],
+                     (slot[f["signal_right"]] > 0.5, slot[f["signal_left"]] > 0.5))
+
+    def _approach(self, s: _Seen) -> tuple[str | None, float]:
+        """(arm it approaches on, distance to the centre) or (None, distance) if it is not approaching."""
+        rx, ry = s.x - self.centre[0], s.y - self.centre[1]
+        distance = math.hypot(rx, ry)
+        if distance < self.stop_line_m or -(rx * s.hx + ry * s.hy) <= 0.0:
+            return None, distance
+        if abs(rx) >= abs(ry):
+            arm = "E" if rx > 0 else "W"
+        else:
+            arm = "N" if ry > 0 else "S"
+        return (arm if arm in self.scenario.arms else None), distance
+
+    def _movement(self, arm: str, s: _Seen) -> tuple[str, str]:
+        right, left = s.signals
+        turn = "left" if left else "right" if right else "straight"
+        return movement_edges(self._routes[(arm, turn)])
+
+    # -- timing ----------------------------------------------------------------------------------------
+    def _time_to(self, distance: float, speed: float) -> float:
+        """Time [s] to cover ``distance`` [m] accelerating at accel_mps2 from ``speed`` up to the limit."""
+        a, v_max = self.params.accel_mps2, self.limit
+        if speed >= v_max:
+            return distance / v_max
+        to_limit = (v_max - speed) / a
+        ramp = speed * to_limit + 0.5 * a * to_limit ** 2
+        if distance <= ramp:
+            return (-speed + math.sqrt(speed * speed + 2 * a * distance)) / a
+        return to_limit + (distance - ramp) / v_max
+
+    def _decide(self, slots: np.ndarray) -> int:
+        p = self.params
+        me = self._seen(slots[0])
+        arm, my_distance = self._approach(me)
+        if arm is None:
+            return SPEED_UP  # past the stop line: clear the junction
+        my_movement = self._movement(arm, me)
+        my_path = self.geometry.junction_path(*my_movement)
+        to_line = my_distance - self.stop_line_m
+        if to_line > 0 and self._time_to(to_line, me.v) > p.horizon_s:
+            crossing_far = True
+        else:
+            crossing_far = False
+        conflict = False
+        for index, slot in enumerate(slots[1:], start=1):
+            if slot[self.field["present"]] < 0.5:
+                continue
+            other = self._seen(slot)
+            ahead = (other.x - me.x) * me.hx + (other.y - me.y) * me.hy
+            lateral = abs(-(other.x - me.x) * me.hy + (other.y - me.y) * me.hx)
+            # a leader: ahead of it in a narrow cone and not coming towards it (a turning car
+            # ahead no longer heads its way, but it is still in front of it)
+            if ahead > 0.0 and lateral < max(2.0, 0.3 * ahead) and other.hx * me.hx + other.hy * me.hy > 0.0:
+                gap = ahead - VEHICLE_LENGTH_M
+                safe = MIN_GAP_M + p.headway_s * me.v + max(0.0, me.v ** 2 - other.v ** 2) / (2 * p.brake_mps2)
+                if gap < safe:
+                    return SLOW_DOWN  # a leader in its lane
+                continue
+            if crossing_far:
+                continue
+            other_arm, other_distance = self._approach(other)
+            if other_arm is None:
+                if other_distance < self.stop_line_m + 1.0 and _distance_to_path(other, my_path) < p.path_clearance_m:
+                    conflict = True  # in the junction, on or next to its path
+                continue
+            if other_arm == arm:
+                continue  # the same approach: behind it, handled by its followers
+            point = self.geometry.conflict_point(my_movement, self._movement(other_arm, other))
+            if point is None:
+                continue
+            fellow_ego = index <= self.other_egos
+            my_time = self._time_to(math.hypot(point[0] - me.x, point[1] - me.y), me.v)
+            other_distance_to_point = math.hypot(point[0] - other.x, point[1] - other.y)
+            # A fellow ego runs this same rule, so it gets the same estimate as itself (both then
+            # agree on who is first); any other vehicle is taken at its claimed speed.
+            other_time = (self._time_to(other_distance_to_point, other.v) if fellow_ego
+                          else other_distance_to_point / max(other.v, 0.1))
+            if abs(my_time - other_time) >= p.margin_s:
+                continue
+            if fellow_ego:  # first come, first served; ties to the right
+                on_right = (other.x - me.x) * me.hy - (other.y - me.y) * me.hx > 0.0
+                if my_time < other_time - p.tie_s or (abs(my_time - other_time) <= p.tie_s and not on_right):
+                    continue
+            conflict = True
+            break
+        if not conflict:
+            return SPEED_UP
+        stopping = me.v * me.v / (2 * p.brake_mps2)
+        return SLOW_DOWN if to_line > stopping + 0.5 else SPEED_UP
+
+
+def _distance_to_path(s: _Seen, path: np.ndarray) -> float:
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    t = np.clip(((s.x - a[:, 0]) * ab[:, 0] + (s.y - a[:, 1]) * ab[:, 1]) / np.maximum((ab ** 2).sum(1), 1e-12), 0, 1)
+    return float(np.min(np.hypot(s.x - (a[:, 0] + t * ab[:, 0]), s.y - (a[:, 1] + t * ab[:, 1]))))

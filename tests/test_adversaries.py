@@ -1,0 +1,184 @@
+"""Adversaries in SUMO: sigma counts, the two kinds' driving and claims, the checks, the defence,
+and what they do to the CAM-trusting ego."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import arena
+from arena.cam import CAM_FIELDS
+from arena.misbehaviour import CHECKS, check_cam_log, check_names
+from arena.population import Population, VehicleSpec, adversary_count
+from arena.registry import adversary_kinds, attack_names
+from conftest import WARMUP_S
+from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
+
+LIMIT = 13.89
+
+
+def test_kinds_and_attacks_are_registered_through_entry_points():
+    assert set(adversary_kinds()) >= {"passive_non_evident", "active_evident"}
+    assert set(attack_names()) >= {"const_pos_offset", "random_pos_offset", "const_speed_offset",
+                                   "random_speed_offset", "eventual_stop", "data_replay", "stale", "fake_turn_signal"}
+
+
+@pytest.mark.parametrize("sigma, n_total, n_non_ego, expected", [
+    (0.0, 18, 16, 0), (0.1, 18, 16, 2), (0.3, 18, 16, 5), (0.5, 18, 16, 9), (1.0, 18, 16, 16),
+    (0.25, 2, 0, 0), (0.25, 10, 8, 3), (0.05, 10, 8, 1), (0.04, 10, 8, 0), (0.9, 10, 8, 8)])
+def test_adversary_count_table(sigma, n_total, n_non_ego, expected):
+    """Round half up of sigma * |N| (0.25 * 10 = 2.5 -> 3), capped at the non-ego vehicles."""
+    assert adversary_count(sigma, n_total, n_non_ego) == expected
+
+
+def test_sampled_episodes_carry_exactly_that_many_adversaries(make_env):
+    env = make_env(sigma=0.3)
+    for seed in range(5):
+        env.reset(seed=seed)
+        vehicles = env.population.vehicles
+        n_adv = sum(v.role == "adversary" for v in vehicles)
+        assert n_adv == adversary_count(0.3, len(vehicles), len(vehicles) - 2)
+        assert all(v.kind == "passive_non_evident" for v in vehicles if v.role == "adversary")
+
+
+def test_sigma_zero_keeps_the_honest_episode(make_env):
+    honest = make_env()
+    honest.reset(seed=3)
+    population = honest.population
+    honest.close()
+    zero = make_env(sigma=0.0, adversaries={"mix": {"active_evident": 1.0}})
+    zero.reset(seed=3)
+    assert zero.population == population
+
+
+def claims_and_truth(env, seeds, role="adversary"):
+    """Per episode: the CAM log rows of adversaries, with the misbehaviour flags of their claims and of their truth."""
+    out = []
+    for seed in seeds:
+        env.reset(seed=seed)
+        while env.agents:
+            env.step({a: 1 for a in env.agents})
+        log = env.cam_log()
+        mask = np.array([env.role_of(s) == role for s in log["sender"]])
+        claimed_flags = check_cam_log(log, env.config.misbehaviour, env.geometry, LIMIT)
+        truth = {"sender": log["sender"], **{f"claimed_{f}": log[f"true_{f}"] for f in CAM_FIELDS}}
+        true_flags = check_cam_log(truth, env.config.misbehaviour, env.geometry, LIMIT)
+        out.append((log, mask, claimed_flags, true_flags))
+    return out
+
+
+def test_passive_adversaries_drive_and_claim_within_the_honest_envelope(make_env):
+    env = make_env(sigma=0.5)
+    driving = CHECKS["speed"] | CHECKS["accel"]
+    for log, mask, claimed_flags, true_flags in claims_and_truth(env, range(6)):
+        assert mask.sum() > 0
+        assert np.all(log["true_speed"][mask] <= LIMIT + 1e-6), "a passive adversary exceeded the limit"
+        assert np.all(true_flags[mask] & driving == 0), "its driving tripped a driving check"
+        assert np.all(claimed_flags[mask] == 0), [check_names(int(f)) for f in claimed_flags[mask] if f]
+        lies = np.hypot(log["claimed_x"][mask] - log["true_x"][mask], log["claimed_y"][mask] - log["true_y"][mask])
+        signal_lies = log["claimed_signals"][mask] != log["true_signals"][mask]
+        assert lies.max() > 5.0 or signal_lies.any(), "it never lied"
+
+
+def test_honest_claims_pass_every_check(make_env):
+    env = make_env()
+    for log, mask, claimed_flags, _ in claims_and_truth(env, range(4), role="honest"):
+        assert np.all(claimed_flags[mask] == 0)
+
+
+def test_active_adversaries_trip_a_check_in_most_episodes(make_env):
+    env = make_env(sigma=0.3, adversaries={"mix": {"active_evident": 1.0}})
+    episodes = claims_and_truth(env, range(10))
+    tripped = [np.any(claimed_flags[mask] != 0) for _, mask, claimed_flags, _ in episodes]
+    assert sum(tripped) >= 8, tripped
+    speeding = [np.any(log["true_speed"][mask] > LIMIT * 1.05) for log, mask, _, _ in episodes]
+    assert any(speeding), "an active adversary should break the speed limit"
+
+
+def _crossing(ego_route, other_route, offset, other):
+    kind = {"role": "honest"} if other == "honest" else {"role": "adversary", "kind": "passive_non_evident",
+                                                          "attack": other}
+    return Population((VehicleSpec("ego_0", "ego", ego_route, WARMUP_S, LIMIT),
+                       VehicleSpec("veh_0", route_id=other_route, depart_s=round(WARMUP_S + offset, 2),
+                                   depart_speed_mps=LIMIT, **kind)))
+
+
+def test_a_plausible_lie_makes_the_trusting_ego_crash_where_honesty_would_not(make_env):
+    """Staged: the CAM-trusting ego on the minor road, one car on the major road, 33 departure
+    offsets. Against an honest car it never crashes; against the same car as a passive adversary
+    whose claims lag 2 s behind (stale), it does."""
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    ego = CamTrustingEgo(env)
+    outcomes = {"honest": [], "stale": []}
+    for other in outcomes:
+        for offset in np.arange(-4.0, 4.01, 0.25):
+            observations, _ = env.reset(seed=0, options={"population": _crossing("S_N", "W_E", offset, other)})
+            while env.agents:
+                observations, _, _, _, infos = env.step(ego.act(observations))
+            outcomes[other].append(infos["ego_0"]["outcome"])
+    assert outcomes["honest"].count("collision") == 0
+    assert outcomes["stale"].count("collision") >= 2
+
+
+def test_trusting_ego_crashes_more_against_active_adversaries(make_env):
+    """40 seeded episodes (80 drives) each, the same seeds: measured here 3 honest-traffic
+    collisions against 17 with active-evident adversaries at sigma 0.3; the test asks for 8 more."""
+    collisions = {}
+    for name, settings in {"honest": {}, "active": {"sigma": 0.3, "adversaries": {"mix": {"active_evident": 1.0}}}}.items():
+        env = make_env(observation=REQUIRED_OBSERVATION, **settings)
+        ego = CamTrustingEgo(env)
+        count = 0
+        for seed in range(40):
+            observations, _ = env.reset(seed=seed)
+            while env.agents:
+                observations, _, terminations, _, infos = env.step(ego.act(observations))
+                count += sum(infos[a]["outcome"] == "collision" for a in infos if terminations[a])
+        env.close()
+        collisions[name] = count
+    assert collisions["active"] >= collisions["honest"] + 8, collisions
+
+
+def test_drop_defence_withholds_flagged_claims(make_env):
+    env = make_env(sigma=0.3, adversaries={"mix": {"active_evident": 1.0}},
+                   misbehaviour={"defence": "drop"}, observation={"max_vehicles": 30})
+    env.reset(seed=1)
+    adversaries = [v.vehicle_id for v in env.population.vehicles if v.role == "adversary"]
+    withheld = 0
+    for _ in range(40):
+        if not env.agents:
+            break
+        env.step({a: 1 for a in env.agents})
+        ids, _ = env.vehicle_states()
+        for agent in env.agents:
+            slots, rows = env.channel.neighbours(agent, env._now())
+            heard = {env.channel.sender_of(s) for s in slots}
+            withheld += sum(1 for v in adversaries if v in ids and v not in heard)
+    assert withheld > 0
+
+
+def test_suspicion_feature_marks_evident_adversaries(make_env):
+    env = make_env(sigma=0.3, adversaries={"mix": {"active_evident": 1.0}}, misbehaviour={"defence": "suspicion"},
+                   observation={"extra_fields": ["suspicion"]})
+    env.reset(seed=2)
+    for _ in range(20):
+        if env.agents:
+            env.step({a: 1 for a in env.agents})
+    suspicion = env.channel.detector.suspicion()
+    slot_role = [v.role for v in env.population.vehicles]
+    assert max(s for s, r in zip(suspicion, slot_role) if r == "adversary") > 0.1
+    assert max(s for s, r in zip(suspicion, slot_role) if r == "honest") == 0.0
+    assert env.layout.field_names[-1] == "suspicion"
+
+
+def test_trusting_ego_crosses_an_empty_junction(make_env):
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    ego = CamTrustingEgo(env)
+    observations, _ = env.reset(seed=0, options={"population": Population(
+        (VehicleSpec("ego_0", "ego", "S_N", WARMUP_S, LIMIT),))})
+    while env.agents:
+        observations, _, _, _, infos = env.step(ego.act(observations))
+    assert infos["ego_0"]["outcome"] == "success"
+
+
+def test_trusting_ego_refuses_an_env_without_its_fields(make_env):
+    with pytest.raises(ValueError, match="heading"):
+        CamTrustingEgo(make_env())
