@@ -28,6 +28,9 @@ stale                its own state of delay_s ago with the current time stamp  i
 fake_turn_signal     the blinker bits of a turn it does not take (the one      yes
                      shown on the car is unchanged): no kinematic check can
                      tell, and a receiver with only V2X cannot see the car
+fake_yield           approaching the junction it claims to brake and stop at   yes
+                     the stop line, as a car giving way would, while it drives
+                     on; claims follow its true path with a consistent speed
 ==================== ======================================================== ==========
 """
 from __future__ import annotations
@@ -258,3 +261,96 @@ class FakeTurnSignal(Attack):
     def claim(self, cam):
         cam[SIGNALS] = (int(cam[SIGNALS]) & ~3) | self.BITS[self.params.signal]
         return cam
+
+
+class FakeYield(Attack):
+    """Claims to brake to a stop at the stop line, as a car giving way would, while it drives on.
+
+    Truthful until the braking point (where braking at ``decel_mps2`` from its speed then would
+    stop it at the stop line); from there the claimed speed falls at ``decel_mps2`` and the
+    claimed position advances along the sender's own true path by exactly the distance the
+    claimed speeds cover, so position, speed and acceleration stay consistent and on the road.
+    It claims to wait at the line for ``hold_s``, then to pull away at ``pull_away_mps2`` along the
+    same path (never ahead of the truth). Its rule depends only on its own position: it needs
+    the junction's stop-line distance from the centre, given by :meth:`bind` when its car enters.
+    """
+
+    plausible = True
+
+    @dataclasses.dataclass(frozen=True)
+    class Params:
+        decel_mps2: float = 1.2
+        """Gentle (from 13.89 m/s it starts 80 m, some 11 s, before the line), so that the lie
+        is on the air before a receiver makes up its mind about crossing in front of it."""
+        hold_s: float = 3.0
+        pull_away_mps2: float = 1.5
+
+        def __post_init__(self):
+            if not 0 < self.decel_mps2 <= 4.5:
+                raise ValueError(f"decel_mps2: must be in (0, 4.5], got {self.decel_mps2}")
+            if self.hold_s < 0 or self.pull_away_mps2 <= 0:
+                raise ValueError("hold_s must be >= 0 and pull_away_mps2 positive")
+
+    def __init__(self, params, rng):
+        super().__init__(params, rng)
+        self.centre = (0.0, 0.0)
+        self.stop_line_m = 0.0
+        self.path_s: list[float] = []   # true arc length at each remembered CAM
+        self.claim_s: float | None = None  # claimed arc length once the lie has begun
+        self.claim_v = 0.0
+        self.stopped_at: float | None = None
+
+    def bind(self, centre_xy, stop_line_m: float) -> None:
+        self.centre = tuple(centre_xy)
+        self.stop_line_m = float(stop_line_m)
+
+    def remember(self, cam):
+        if self.history:
+            prev = self.history[-1]
+            self.path_s.append(self.path_s[-1] + math.hypot(cam[X] - prev[X], cam[Y] - prev[Y]))
+        else:
+            self.path_s.append(0.0)
+        self.history.append(cam.copy())
+
+    def _at_arc(self, s_target: float) -> np.ndarray:
+        k = int(np.searchsorted(self.path_s, s_target))
+        if k <= 0:
+            return self.history[0].copy()
+        if k >= len(self.path_s):
+            return self.history[-1].copy()
+        s0, s1 = self.path_s[k - 1], self.path_s[k]
+        w = 0.0 if s1 <= s0 else (s_target - s0) / (s1 - s0)
+        row = self.history[k - 1] + w * (self.history[k] - self.history[k - 1])
+        row[HEADING], row[SIGNALS] = self.history[k][HEADING], self.history[k][SIGNALS]
+        return row
+
+    def claim(self, cam):
+        p = self.params
+        dt = cam[TIME] - self.history[-2][TIME] if len(self.history) > 1 else 0.0
+        if self.claim_s is None:
+            to_line = math.hypot(cam[X] - self.centre[0], cam[Y] - self.centre[1]) - self.stop_line_m
+            approaching = len(self.history) > 1 and to_line < math.hypot(
+                self.history[-2][X] - self.centre[0], self.history[-2][Y] - self.centre[1]) - self.stop_line_m
+            if not approaching or to_line > cam[SPEED] ** 2 / (2 * p.decel_mps2):
+                return cam
+            self.claim_s, self.claim_v = self.path_s[-1], cam[SPEED]
+            self.stop_distance = self.claim_s + max(to_line, 0.0)
+            return cam
+        if self.stopped_at is None:
+            accel = -p.decel_mps2
+            v_new = max(0.0, self.claim_v + accel * dt)
+            if v_new == 0.0:
+                self.stopped_at = cam[TIME]
+        elif cam[TIME] - self.stopped_at < p.hold_s:
+            accel, v_new = 0.0, 0.0
+        else:
+            accel = p.pull_away_mps2
+            v_new = self.claim_v + accel * dt
+        step = 0.5 * (self.claim_v + v_new) * dt
+        self.claim_s = min(self.claim_s + step, self.path_s[-1])
+        self.claim_v = v_new
+        claimed = self._at_arc(self.claim_s)
+        claimed[TIME] = cam[TIME]
+        claimed[SPEED] = v_new
+        claimed[ACCEL] = accel if v_new > 0 or self.stopped_at is None else 0.0
+        return claimed

@@ -125,7 +125,8 @@ class AdversaryConfig:
     mix: Mapping[str, float] = dataclasses.field(default_factory=lambda: {"passive_non_evident": 1.0})
     """Adversary kind -> weight; each adversary's kind is drawn with these weights."""
     attacks: Mapping[str, Mapping[str, float]] = dataclasses.field(default_factory=dict)
-    """Kind -> (CAM attack -> weight); a kind missing here uses its own default attacks."""
+    """Kind -> (CAM attack -> weight); a kind missing here uses its own default attacks, an empty
+    mapping makes that kind tell the truth (its driving alone, for comparisons)."""
     attack_params: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
     """CAM attack -> its parameters (each attack validates its own)."""
     kind_params: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
@@ -137,8 +138,8 @@ class AdversaryConfig:
             _require(weight >= 0, f"adversaries.mix.{kind}", f"weight must be >= 0, got {weight}")
         _require(sum(self.mix.values()) > 0, "adversaries.mix", "weights must not all be 0")
         for kind, attacks in self.attacks.items():
-            _require(len(attacks) > 0 and all(w >= 0 for w in attacks.values()) and sum(attacks.values()) > 0,
-                     f"adversaries.attacks.{kind}", "needs attack weights >= 0, not all 0")
+            _require(not attacks or (all(w >= 0 for w in attacks.values()) and sum(attacks.values()) > 0),
+                     f"adversaries.attacks.{kind}", "needs attack weights >= 0, not all 0 (or {} for no attack)")
 
 
 MISBEHAVIOUR_DEFENCES = ("off", "drop", "suspicion")

@@ -112,7 +112,7 @@ def validate(config) -> None:
     for kind in config.mix:
         factory = _load(ADVERSARY_GROUP, kind, "adversary kind")
         _params(factory, config.kind_params.get(kind, {}), f"adversaries.kind_params.{kind}.")
-        for attack in config.attacks.get(kind) or default_attacks(kind):
+        for attack in config.attacks[kind] if kind in config.attacks else default_attacks(kind):
             attack_factory = _load(ATTACK_GROUP, attack, "CAM attack")
             attack_params = _params(attack_factory, config.attack_params.get(attack, {}),
                                     f"adversaries.attack_params.{attack}.")
