@@ -1,6 +1,10 @@
-"""Adversaries: scripted passive-non-evident and active-evident vehicles and the CAM attack library.
+"""Adversaries: the CAM attack library and the adversary kinds that sigma brings (Sec. III-B).
 
-Not built yet (issue 3). The world already has the seams they plug into: the per-sender CAM
-hook (``arena.cam.CamChannel.set_hook``), the "adversary" vehicle role, and ``sigma`` in the
-env config (the arena refuses sigma > 0 until adversary kinds exist).
+* ``attacks``: CAM falsifications (eq. 5) after the VeReMi / F2MD families, each a seeded
+  transformation of a sender's true CAM and history into its claim.
+* ``passive``: the passive-non-evident kind: drives as SUMO's safe driver, lies plausibly.
+* ``active``: the active-evident kind: hunts an ego, breaks rules, lies implausibly.
+
+They plug into the world through entry points (``setup.cfg``, groups ``arena.adversaries`` and
+``arena.cam_attacks``); ``arena`` never imports this package.
 """
