@@ -12,7 +12,7 @@ receives, and uses the same action interface as any policy. Per ego and decision
    its *claimed* blinker (a fake blinker fools it; that is the point). Where the two movements
    meet (the net's conflict point), it compares arrival times: its own assuming it accelerates
    at ``accel_mps2`` towards the limit, the other's at its claimed speed. Arrivals closer than
-   ``margin_s`` are a conflict. Between fellow egos the one that arrives first goes, at a tie
+   ``margin_s`` are a conflict. Between fellow egos the one nearer the point goes, at a tie
    the one on the right, so two egos never wait for each other.
 4. A vehicle already in the junction within ``path_clearance_m`` of its own path is a conflict.
 5. A conflict within ``horizon_s``, while it can still stop before the junction: it slows
@@ -40,7 +40,7 @@ MIN_GAP_M = 2.5
 class CamTrustingParams:
     margin_s: float = 2.0
     horizon_s: float = 6.0
-    tie_s: float = 0.3
+    tie_m: float = 2.0
     headway_s: float = 1.2
     brake_mps2: float = 3.0
     accel_mps2: float = 2.0
@@ -175,9 +175,13 @@ class CamTrustingEgo:
                           else other_distance_to_point / max(other.v, 0.1))
             if abs(my_time - other_time) >= p.margin_s:
                 continue
-            if fellow_ego:  # first come, first served; ties to the right
+            if fellow_ego:
+                # The nearer one to the point goes, at a tie (within tie_m) the one on the right:
+                # distances, unlike time estimates, keep their order while the other brakes.
+                my_d = math.hypot(point[0] - me.x, point[1] - me.y)
                 on_right = (other.x - me.x) * me.hy - (other.y - me.y) * me.hx > 0.0
-                if my_time < other_time - p.tie_s or (abs(my_time - other_time) <= p.tie_s and not on_right):
+                if my_d < other_distance_to_point - p.tie_m or (
+                        abs(my_d - other_distance_to_point) <= p.tie_m and not on_right):
                     continue
             conflict = True
             break

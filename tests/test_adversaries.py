@@ -120,7 +120,7 @@ def test_a_plausible_lie_makes_the_trusting_ego_crash_where_honesty_would_not(ma
 
 
 def test_trusting_ego_crashes_more_against_active_adversaries(make_env):
-    """40 seeded episodes (80 drives) each, the same seeds: measured here 3 honest-traffic
+    """40 seeded episodes (80 drives) each, the same seeds: measured here 2 honest-traffic
     collisions against 17 with active-evident adversaries at sigma 0.3; the test asks for 8 more."""
     collisions = {}
     for name, settings in {"honest": {}, "active": {"sigma": 0.3, "adversaries": {"mix": {"active_evident": 1.0}}}}.items():
