@@ -15,6 +15,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 
 def _shape(text: str) -> np.ndarray:
@@ -100,16 +101,22 @@ class NetGeometry:
 
     def distance_off_road(self, x: float, y: float) -> float:
         """How far (x, y) lies outside every lane [m]; 0 on a lane."""
-        return float(_off_road(self.segments, x, y))
+        return float(off_road(self.segments, x, y))
 
 
-def _off_road(segments: np.ndarray, x: float, y: float) -> float:
-    a, b, half = segments[:, 0:2], segments[:, 2:4], segments[:, 4]
-    ab = b - a
-    t = np.clip(np.einsum("kd,kd->k", np.array([x, y]) - a, ab) / np.maximum(np.einsum("kd,kd->k", ab, ab), 1e-12), 0, 1)
-    closest = a + t[:, None] * ab
-    distance = np.hypot(x - closest[:, 0], y - closest[:, 1]) - half
-    return max(0.0, float(distance.min()))
+@njit(cache=True)
+def off_road(segments: np.ndarray, x: float, y: float) -> float:
+    """How far (x, y) lies outside every lane segment (ax, ay, bx, by, half width) [m]; 0 on one."""
+    best = np.inf
+    for k in range(len(segments)):
+        ax, ay, bx, by, half = segments[k, 0], segments[k, 1], segments[k, 2], segments[k, 3], segments[k, 4]
+        ex, ey = bx - ax, by - ay
+        t = ((x - ax) * ex + (y - ay) * ey) / max(ex * ex + ey * ey, 1e-12)
+        t = min(1.0, max(0.0, t))
+        d = math.hypot(x - ax - t * ex, y - ay - t * ey) - half
+        if d < best:
+            best = d
+    return max(0.0, best)
 
 
 @functools.lru_cache(maxsize=None)
@@ -122,7 +129,3 @@ def movement_edges(route_id: str) -> tuple[str, str]:
     """(in edge, out edge) of a route id ``FROM_TO``."""
     from_arm, to_arm = route_id.split("_")
     return f"{from_arm}_in", f"{to_arm}_out"
-
-
-def distance(p, q) -> float:
-    return math.hypot(p[0] - q[0], p[1] - q[1])

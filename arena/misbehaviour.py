@@ -28,6 +28,7 @@ from numba import njit
 
 from arena.cam import ACCEL, SPEED, TIME, X, Y
 from arena.config import MisbehaviourConfig
+from arena.junction import off_road
 
 CHECKS = {"off_road": 1, "speed": 2, "accel": 4, "consistency": 8, "appearance": 16, "time": 32, "range": 64}
 DRIVING_CHECKS = ("speed", "accel")  # the checks that a claim of truthful driving can fail too
@@ -36,20 +37,6 @@ DRIVING_CHECKS = ("speed", "accel")  # the checks that a claim of truthful drivi
 def check_names(flags: int) -> list[str]:
     """Names of the checks set in ``flags``."""
     return [name for name, bit in CHECKS.items() if flags & bit]
-
-
-@njit(cache=True)
-def _off_road(segments, x, y):
-    best = np.inf
-    for k in range(len(segments)):
-        ax, ay, bx, by, half = segments[k, 0], segments[k, 1], segments[k, 2], segments[k, 3], segments[k, 4]
-        ex, ey = bx - ax, by - ay
-        t = ((x - ax) * ex + (y - ay) * ey) / max(ex * ex + ey * ey, 1e-12)
-        t = min(1.0, max(0.0, t))
-        d = math.hypot(x - ax - t * ex, y - ay - t * ey) - half
-        if d < best:
-            best = d
-    return max(0.0, best)
 
 
 @njit(cache=True)
@@ -62,7 +49,7 @@ def _check(slots, claims, last, has_last, segments, entries, limits, flags_out):
         s = slots[i]
         row = claims[i]
         f = 0
-        if _off_road(segments, row[X], row[Y]) > lane_tol:
+        if off_road(segments, row[X], row[Y]) > lane_tol:
             f |= 1
         if row[SPEED] > max_speed:
             f |= 2
