@@ -1,6 +1,6 @@
 """Drive tests of an ego policy against adversaries at given sigma values.
 
-    python -m egos.evaluate --policy cam_trusting --sigma 0,0.1,0.3,0.5 \\
+    python -m egos.evaluate --policy cam_trusting|keep_speed|random|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
         --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--out runs]
 
 Each cell (adversary kind, sigma) drives the same seeds (seed .. seed + episodes - 1), so cells
@@ -57,7 +57,8 @@ def format_cells(table) -> str:
 
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--policy", default="cam_trusting", choices=POLICIES)
+    parser.add_argument("--policy", default="cam_trusting",
+                        help=f"one of {list(POLICIES)} or a checkpoint folder (egos.train)")
     parser.add_argument("--sigma", default="0,0.3", help="comma-separated sigma values in [0, 1]")
     parser.add_argument("--kinds", default="passive_non_evident,active_evident",
                         help="comma-separated adversary kinds (arena.registry.adversary_kinds())")
@@ -74,8 +75,11 @@ def main(argv: list[str] | None = None) -> Path:
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
 
-    # Build every cell's env first, so a bad sigma or kind fails before any driving.
-    settings = {"scenario": args.scenario, "observation": observation_settings(args.policy)}
+    # Check the policy and every cell's settings first, so bad input fails before any driving.
+    try:
+        settings = {"scenario": args.scenario, "observation": observation_settings(args.policy)}
+    except ValueError as exc:
+        parser.error(str(exc))
     plan = []
     for kind, sigma in cells(sigmas, kinds):
         cell_settings = dict(settings, sigma=sigma)

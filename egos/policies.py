@@ -1,33 +1,47 @@
-"""Ego policies by name, and the observation settings each one needs from the env.
+"""Ego policies by name or checkpoint folder, and the observation settings each one needs.
 
     make_policy("cam_trusting", env, rng)
+    make_policy("runs/train-.../checkpoints/step-000020000", env, rng)   # a learned ego
 
 Every policy maps a dict of observations (agent -> vector) to a dict of actions
 (agent -> 0 speed up, 1 keep, 2 slow down), one object driving every ego at once.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
 from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
 from egos.scripted import KeepSpeedEgo, RandomEgo
 
 POLICIES = ("cam_trusting", "keep_speed", "random")
 
 
+def _is_checkpoint(name: str) -> bool:
+    return (Path(name) / "meta.json").is_file()
+
+
 def observation_settings(name: str) -> dict:
-    """The env's ``observation`` settings a policy needs ({} for any)."""
+    """The env's ``observation`` settings a policy needs ({} for any); a checkpoint's are its own."""
     check_policy(name)
+    if _is_checkpoint(name):
+        return dict(read_meta(name)["config"]["env"]["observation"])
     return dict(REQUIRED_OBSERVATION) if name == "cam_trusting" else {}
 
 
 def check_policy(name: str) -> None:
-    if name not in POLICIES:
-        raise ValueError(f"policy: unknown ego policy {name!r}; choose from {list(POLICIES)}")
+    if name not in POLICIES and not _is_checkpoint(name):
+        if Path(name).exists():
+            raise CheckpointError(f"policy: {name} is not a checkpoint folder (no meta.json)")
+        raise ValueError(f"policy: unknown ego policy {name!r}; choose from {list(POLICIES)} or a checkpoint folder")
 
 
 def make_policy(name: str, env, rng: np.random.Generator):
     check_policy(name)
+    if _is_checkpoint(name):
+        return LearnedEgo(name, env=env)
     if name == "cam_trusting":
         return CamTrustingEgo(env)
     if name == "keep_speed":

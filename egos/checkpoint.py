@@ -1,0 +1,163 @@
+"""Checkpoints that cannot execute code: safetensors weights plus JSON metadata.
+
+A stable-baselines3 ``.zip`` runs cloudpickle when loaded, so a crafted file executes code.
+A checkpoint here is a folder of two files, neither of which can:
+
+* ``weights.safetensors``: the policy's ``state_dict`` (tensors only; safetensors parses a JSON
+  header and raw bytes, nothing else);
+* ``meta.json``: format version, algorithm, observation layout and size, action count, the
+  network architecture, the resolved config, package versions, the git revision, and the
+  SHA-256 of the weights file.
+
+Loading reads the JSON, checks the weights' SHA-256 against it (a truncated or tampered file is
+one clear :class:`CheckpointError`), rebuilds the policy from the metadata, loads the tensors
+with strict shape checks, and refuses an env whose observation size differs, naming both sizes.
+Saving writes into a hidden temporary folder and renames it into place, so a kill during a save
+never leaves a half-written checkpoint under the final name.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import uuid
+from importlib import metadata
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import torch as th
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+FORMAT_VERSION = 1
+WEIGHTS, META = "weights.safetensors", "meta.json"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint is missing, damaged, or does not fit the env it is used with."""
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def versions() -> dict[str, str]:
+    out = {}
+    for name in ("arena-av", "torch", "stable-baselines3", "gymnasium", "pettingzoo", "libsumo", "numpy"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def git_revision() -> str:
+    try:
+        result = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                                cwd=Path(__file__).resolve().parent)
+        return result.stdout.strip() or "unknown"
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+
+
+def save_checkpoint(policy: ActorCriticPolicy, path: str | Path, *, algorithm: str, observation_layout: dict,
+                    config: dict, extra: dict | None = None) -> Path:
+    """Write ``policy`` as a checkpoint folder at ``path`` (atomically; an existing one is replaced)."""
+    path = Path(path)
+    tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex}"
+    tmp.mkdir(parents=True)
+    try:
+        state = {k: v.detach().cpu().contiguous() for k, v in policy.state_dict().items()}
+        save_file(state, str(tmp / WEIGHTS))
+        meta = {
+            "format_version": FORMAT_VERSION,
+            "algorithm": algorithm,
+            "observation": {"size": int(policy.observation_space.shape[0]), "layout": observation_layout},
+            "action_space": {"type": "Discrete", "n": int(policy.action_space.n)},
+            "net_arch": policy.net_arch,
+            "config": config,
+            "versions": versions(),
+            "git_revision": git_revision(),
+            "weights_sha256": _sha256(tmp / WEIGHTS),
+            **(extra or {}),
+        }
+        (tmp / META).write_text(json.dumps(meta, indent=2, default=str))
+        if path.exists():
+            old = path.parent / f".{path.name}.old-{uuid.uuid4().hex}"
+            os.replace(path, old)
+            os.replace(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return path
+
+
+def read_meta(path: str | Path) -> dict:
+    path = Path(path)
+    if not (path / META).is_file() or not (path / WEIGHTS).is_file():
+        raise CheckpointError(f"{path}: not a checkpoint (needs {META} and {WEIGHTS})")
+    try:
+        meta = json.loads((path / META).read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"{path / META}: damaged metadata ({exc})") from None
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(f"{path}: format version {meta.get('format_version')!r}, this code reads {FORMAT_VERSION}")
+    return meta
+
+
+def load_policy(path: str | Path, *, observation_size: int | None = None) -> tuple[ActorCriticPolicy, dict]:
+    """The policy and metadata of a checkpoint, after the hash, format and shape checks."""
+    path = Path(path)
+    meta = read_meta(path)
+    size = int(meta["observation"]["size"])
+    if observation_size is not None and observation_size != size:
+        raise CheckpointError(f"{path}: the checkpoint expects observations of size {size}, "
+                              f"the env gives {observation_size}")
+    if _sha256(path / WEIGHTS) != meta.get("weights_sha256"):
+        raise CheckpointError(f"{path / WEIGHTS}: SHA-256 does not match meta.json (truncated or tampered)")
+    try:
+        state = load_file(str(path / WEIGHTS))
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise CheckpointError(f"{path / WEIGHTS}: not a safetensors file ({exc})") from None
+    policy = ActorCriticPolicy(
+        gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32),
+        gymnasium.spaces.Discrete(int(meta["action_space"]["n"])),
+        lr_schedule=lambda _: 0.0, net_arch=meta["net_arch"],
+    )
+    try:
+        policy.load_state_dict(state, strict=True)
+    except RuntimeError as exc:
+        raise CheckpointError(f"{path}: weights do not fit the architecture in meta.json ({exc})") from None
+    policy.set_training_mode(False)
+    return policy, meta
+
+
+class LearnedEgo:
+    """A learned policy behind the same interface as the scripted egos: ``act(observations)``.
+
+    Acts greedily (the most probable action), in one batched forward pass for all egos.
+    """
+
+    def __init__(self, path: str | Path, *, env=None) -> None:
+        size = env.observation_space(env.possible_agents[0]).shape[0] if env is not None else None
+        self.policy, self.meta = load_policy(path, observation_size=size)
+        self.name = str(self.meta.get("name", Path(path).name))
+
+    def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        if not observations:
+            return {}
+        agents = list(observations)
+        with th.no_grad():
+            actions, _ = self.policy.predict(np.stack([observations[a] for a in agents]), deterministic=True)
+        return {agent: int(action) for agent, action in zip(agents, actions)}

@@ -1,0 +1,161 @@
+"""One shared policy for every ego of a PettingZoo ParallelEnv, learned with stable-baselines3 PPO.
+
+stable-baselines3 learns from a VecEnv with a fixed number of environments that all step
+together and reset on their own. A multi-ego episode does not fit that: an ego that crashes or
+crosses early is done while the others drive on, and there is no new episode for it until all
+are done. The common workarounds (SuperSuit's "black death": zero observations and rewards for
+finished agents) feed the learner transitions that never happened.
+
+:class:`SharedPPO` instead gives each ego its own column of the rollout buffer and collects
+columns asynchronously: every live ego acts through the one shared policy (parameter sharing,
+the paper's cooperative MARL) in a single batched forward pass, and each transition is appended
+to its ego's column only, with that ego's own observation, reward and done. A finished ego's
+column simply waits for the next episode; the rollout ends when every column holds ``n_steps``
+real transitions (transitions beyond that are used to drive, not to learn). Columns then enter
+the buffer as SB3's "environments", so GAE, the PPO update and logging are SB3's own.
+Truncated drives are bootstrapped with the value of their last observation, as SB3 does.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import gymnasium
+import numpy as np
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv
+
+
+class SpacesOnlyVecEnv(VecEnv):
+    """A VecEnv that only carries spaces and a slot count: SB3 builds its policy and buffer from
+    it, while :class:`SharedPPO` steps the real ParallelEnv itself."""
+
+    def __init__(self, n_slots: int, observation_space: gymnasium.Space, action_space: gymnasium.Space) -> None:
+        super().__init__(n_slots, observation_space, action_space)
+
+    def reset(self):
+        return np.zeros((self.num_envs, *self.observation_space.shape), dtype=self.observation_space.dtype)
+
+    def step_async(self, actions):
+        raise RuntimeError("SpacesOnlyVecEnv is not stepped: SharedPPO drives the ParallelEnv")
+
+    def step_wait(self):
+        raise RuntimeError("SpacesOnlyVecEnv is not stepped: SharedPPO drives the ParallelEnv")
+
+    def close(self):
+        pass
+
+    def get_attr(self, attr_name, indices=None):
+        return [None] * self.num_envs
+
+    def set_attr(self, attr_name, value, indices=None):
+        pass
+
+    def env_method(self, method_name, *args, indices=None, **kwargs):
+        return [None] * self.num_envs
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * self.num_envs
+
+
+class SharedPPO(PPO):
+    """PPO over every ego of ``parallel_env`` with one shared policy (see the module docstring).
+
+    Args:
+        parallel_env: the PettingZoo ParallelEnv; its agents share one observation and action space.
+        episode_seed: seeds the generator that draws each episode's reset seed.
+        on_transition: called with (agent, observation, action, reward, done) for every transition
+            that enters the buffer (for tests and diagnostics).
+        **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per ego).
+    """
+
+    def __init__(self, parallel_env, *, episode_seed: int = 0,
+                 on_transition: Callable | None = None, policy: str = "MlpPolicy", **ppo_kwargs) -> None:
+        agents = list(parallel_env.possible_agents)
+        observation_space, action_space = parallel_env.observation_space(agents[0]), parallel_env.action_space(agents[0])
+        if any(parallel_env.observation_space(a) != observation_space or parallel_env.action_space(a) != action_space
+               for a in agents):
+            raise ValueError("SharedPPO: every agent must have the same observation and action space")
+        super().__init__(policy, SpacesOnlyVecEnv(len(agents), observation_space, action_space), **ppo_kwargs)
+        self.parallel_env = parallel_env
+        self.slots = {agent: k for k, agent in enumerate(agents)}
+        self.on_transition = on_transition
+        self._episode_rng = np.random.default_rng(episode_seed)
+        self._observations: dict | None = None
+        self._starts: dict[str, bool] = {}
+        self._returns: dict[str, float] = {}
+        self._lengths: dict[str, int] = {}
+
+    def _new_episode(self) -> None:
+        seed = int(self._episode_rng.integers(0, 2**31 - 1))
+        self._observations, _ = self.parallel_env.reset(seed=seed)
+        self._starts = {a: True for a in self._observations}
+        self._returns = {a: 0.0 for a in self._observations}
+        self._lengths = {a: 0 for a in self._observations}
+
+    def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+        columns: list[list[tuple]] = [[] for _ in self.slots]
+        tails: list[tuple | None] = [None] * len(self.slots)  # (next observation, done) after a full column
+        penv = self.parallel_env
+        while min(len(c) for c in columns) < n_rollout_steps:
+            if self._observations is None or not penv.agents:
+                self._new_episode()
+            live = list(penv.agents)
+            batch = np.stack([self._observations[a] for a in live])
+            with th.no_grad():
+                actions, values, log_probs = self.policy(obs_as_tensor(batch, self.device))
+            actions = actions.cpu().numpy()
+            new_obs, rewards, terminations, truncations, infos = penv.step(
+                {a: int(actions[i]) for i, a in enumerate(live)})
+            recorded = 0
+            for i, agent in enumerate(live):
+                k = self.slots[agent]
+                done = bool(terminations[agent] or truncations[agent])
+                reward = float(rewards[agent])
+                self._returns[agent] += reward
+                self._lengths[agent] += 1
+                learn_reward = reward
+                if truncations[agent] and not terminations[agent]:  # a time limit: bootstrap (SB3 #633)
+                    with th.no_grad():
+                        tail_value = self.policy.predict_values(obs_as_tensor(new_obs[agent][None], self.device))
+                    learn_reward += self.gamma * float(tail_value[0, 0])
+                if len(columns[k]) < n_rollout_steps:
+                    columns[k].append((batch[i], actions[i], learn_reward, self._starts[agent], values[i], log_probs[i]))
+                    recorded += 1
+                    if self.on_transition is not None:
+                        self.on_transition(agent, batch[i], int(actions[i]), reward, done)
+                    if len(columns[k]) == n_rollout_steps:
+                        tails[k] = (new_obs[agent], done)
+                self._starts[agent] = False
+                if done:
+                    self.ep_info_buffer.extend([{"r": self._returns[agent], "l": self._lengths[agent],
+                                                 "outcome": infos[agent].get("outcome")}])
+            self._observations = new_obs
+            self.num_timesteps += recorded
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+
+        for pos in range(n_rollout_steps):
+            rows = [column[pos] for column in columns]
+            rollout_buffer.add(
+                np.stack([r[0] for r in rows]),
+                np.stack([r[1] for r in rows]).reshape(len(rows), -1),
+                np.array([r[2] for r in rows], dtype=np.float32),
+                np.array([r[3] for r in rows], dtype=np.float32),
+                th.stack([r[4] for r in rows]),
+                th.stack([r[5] for r in rows]),
+            )
+        with th.no_grad():
+            last_values = self.policy.predict_values(obs_as_tensor(np.stack([t[0] for t in tails]), self.device))
+        rollout_buffer.compute_returns_and_advantage(last_values=last_values,
+                                                     dones=np.array([t[1] for t in tails]))
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True

@@ -1,0 +1,155 @@
+"""Train one shared ego policy (parameter sharing over every ego) with stable-baselines3.
+
+    python -m egos.train [--config configs/ppo_default.json] [--sigma 0.3] [--algo ppo]
+                         [--seed 0] [--budget 20000] [--scenario cross_priority] [--out runs]
+
+Options come from a JSON config file (:class:`TrainConfig`, unknown keys are errors), each of the
+flags above overriding its field. A run folder ``OUT/train-<time>/`` receives the resolved config
+(``config.json``), TensorBoard logs (``tensorboard/``), checkpoints every ``checkpoint_every`` agent
+steps and at the end (``checkpoints/step-<n>/``, safe format, see ``egos.checkpoint``) and
+``checkpoints/latest.json`` naming the newest. A progress bar shows agent steps, rate and ETA.
+Only PPO is implemented so far (``egos.marl.SharedPPO``); ``--algo dqn`` says so.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import time
+from pathlib import Path
+
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+import arena
+from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
+from egos.checkpoint import save_checkpoint
+from egos.marl import SharedPPO
+
+ALGORITHMS = ("ppo", "dqn")
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    """stable-baselines3 PPO settings; n_steps is per ego (each ego's column of the buffer)."""
+
+    n_steps: int = 512
+    batch_size: int = 256
+    n_epochs: int = 5
+    learning_rate: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    ent_coef: float = 0.01
+    clip_range: float = 0.2
+    net_arch: tuple[int, ...] = (64, 64)
+
+    def __post_init__(self) -> None:
+        _require(self.n_steps > 1, "ppo.n_steps", f"must be > 1, got {self.n_steps}")
+        _require(self.batch_size > 1, "ppo.batch_size", f"must be > 1, got {self.batch_size}")
+        _require(0 < self.gamma <= 1, "ppo.gamma", f"must be in (0, 1], got {self.gamma}")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    algorithm: str = "ppo"
+    seed: int = 0
+    """Seeds the policy's initialisation and the generator of episode seeds."""
+    budget: int = 20_000
+    """Agent steps (one per ego per decision) to learn from."""
+    checkpoint_every: int = 5_000
+    """Agent steps between checkpoints (there is always one at the end)."""
+    env: EnvConfig = EnvConfig()
+    ppo: PPOConfig = PPOConfig()
+
+    def __post_init__(self) -> None:
+        _require(self.algorithm in ALGORITHMS, "algorithm", f"must be one of {ALGORITHMS}, got {self.algorithm!r}")
+        _require(self.budget > 0, "budget", f"must be positive, got {self.budget}")
+        _require(self.checkpoint_every > 0, "checkpoint_every", f"must be positive, got {self.checkpoint_every}")
+
+
+def load_config(path: str | Path | None, overrides: dict) -> TrainConfig:
+    """The config file (or the defaults) with ``overrides`` (field -> value, ``env.`` fields nested)."""
+    data = json.loads(Path(path).read_text()) if path else {}
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        section, _, field = key.rpartition(".")
+        target = data.setdefault(section, {}) if section else data
+        target[field] = value
+    return config_from_dict(TrainConfig, data)
+
+
+class TrainingProgress(BaseCallback):
+    """A progress bar (agent steps, rate, ETA) and checkpoints every ``every`` agent steps."""
+
+    def __init__(self, total: int, every: int, save) -> None:
+        super().__init__()
+        self.bar = tqdm(total=total, desc="training", unit="step")
+        self.every, self.save = every, save
+        self.next_save = every
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.model.num_timesteps - self.bar.n)
+        if self.model.num_timesteps >= self.next_save:
+            self.save(self.model.num_timesteps)
+            self.next_save += self.every
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def train(config: TrainConfig, out: str | Path = "runs") -> Path:
+    """Train per ``config``; returns the run folder."""
+    if config.algorithm != "ppo":
+        raise ConfigError(f"algorithm: {config.algorithm!r} is not implemented yet (only 'ppo')")
+    run_dir = Path(out) / f"train-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
+    checkpoints = run_dir / "checkpoints"
+    checkpoints.mkdir(parents=True, exist_ok=True)
+    resolved = config_to_dict(config)
+    (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
+    env = arena.parallel_env(config=config.env)
+    p = config.ppo
+    try:
+        model = SharedPPO(env, episode_seed=config.seed, seed=config.seed, n_steps=p.n_steps,
+                          batch_size=p.batch_size, n_epochs=p.n_epochs, learning_rate=p.learning_rate,
+                          gamma=p.gamma, gae_lambda=p.gae_lambda, ent_coef=p.ent_coef, clip_range=p.clip_range,
+                          policy_kwargs={"net_arch": list(p.net_arch)}, tensorboard_log=str(run_dir / "tensorboard"),
+                          verbose=0)
+
+        def save(steps: int) -> None:
+            path = save_checkpoint(model.policy, checkpoints / f"step-{steps:09d}", algorithm=config.algorithm,
+                                   observation_layout=env.layout.describe(), config=resolved,
+                                   extra={"agent_steps": steps, "name": f"{run_dir.name}/step-{steps}"})
+            tmp = checkpoints / ".latest.json.tmp"
+            tmp.write_text(json.dumps({"checkpoint": path.name, "agent_steps": steps}))
+            os.replace(tmp, checkpoints / "latest.json")
+
+        model.learn(total_timesteps=config.budget, callback=TrainingProgress(config.budget, config.checkpoint_every, save),
+                    tb_log_name="ppo")
+        save(model.num_timesteps)
+    finally:
+        env.close()
+    print(f"run folder: {run_dir.resolve()}")
+    print(f"latest checkpoint: {(checkpoints / json.loads((checkpoints / 'latest.json').read_text())['checkpoint']).resolve()}")
+    return run_dir
+
+
+def main(argv: list[str] | None = None) -> Path:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", help="JSON file of TrainConfig fields")
+    parser.add_argument("--algo", choices=ALGORITHMS)
+    parser.add_argument("--sigma", type=float)
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--budget", type=int, help="agent steps")
+    parser.add_argument("--scenario")
+    parser.add_argument("--out", default="runs")
+    args = parser.parse_args(argv)
+    config = load_config(args.config, {"algorithm": args.algo, "seed": args.seed, "budget": args.budget,
+                                       "env.sigma": args.sigma, "env.scenario": args.scenario})
+    return train(config, args.out)
+
+
+if __name__ == "__main__":
+    main()

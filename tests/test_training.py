@@ -1,0 +1,168 @@
+"""Learned egos: the shared-policy adapter, training, and checkpoints that cannot execute code."""
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+import arena
+from egos.checkpoint import CheckpointError, LearnedEgo, load_policy, save_checkpoint
+from egos.marl import SharedPPO
+from egos.train import TrainConfig, load_config, train
+
+
+class RecordingEnv:
+    """Wraps a ParallelEnv and records, per agent, the observation each step acted on, and its reward and done."""
+
+    def __init__(self, env):
+        self.env = env
+        self.log: dict[str, list] = {a: [] for a in env.possible_agents}
+        self._obs = None
+
+    def __getattr__(self, name):
+        return getattr(self.env, name)
+
+    def reset(self, **kwargs):
+        self._obs, infos = self.env.reset(**kwargs)
+        self._episode_start = {a: True for a in self._obs}
+        return self._obs, infos
+
+    def step(self, actions):
+        observations, rewards, terminations, truncations, infos = self.env.step(actions)
+        for agent in actions:
+            self.log[agent].append((self._obs[agent].copy(), rewards[agent], terminations[agent] or truncations[agent],
+                                    self._episode_start[agent], truncations[agent]))
+            self._episode_start[agent] = False
+        self._obs = observations
+        return observations, rewards, terminations, truncations, infos
+
+
+def test_every_ego_transition_reaches_its_own_column_and_finished_egos_add_none(make_env):
+    env = RecordingEnv(make_env())
+    model = SharedPPO(env, episode_seed=1, n_steps=80, batch_size=40, n_epochs=1, seed=0)
+    model._setup_learn(total_timesteps=160, callback=None)
+    model.collect_rollouts(model.env, model._init_callback(None), model.rollout_buffer, n_rollout_steps=80)
+    buffer = model.rollout_buffer
+    for k, agent in enumerate(env.possible_agents):
+        recorded = env.log[agent][:80]
+        assert len(recorded) == 80
+        for pos, (obs, reward, done, start, truncated) in enumerate(recorded):
+            assert np.array_equal(buffer.observations[pos, k], obs)
+            assert bool(buffer.episode_starts[pos, k]) == start
+            if not truncated:  # a truncated step's reward carries the bootstrap
+                assert buffer.rewards[pos, k] == pytest.approx(reward)
+    # no fake transitions: every recorded transition is one the agent really took (its done
+    # transitions are followed in its column by a fresh episode start, never by filler)
+    for k, agent in enumerate(env.possible_agents):
+        for pos in range(79):
+            if env.log[agent][pos][2]:
+                assert buffer.episode_starts[pos + 1, k] == 1.0
+
+
+def test_tiny_training_run_gives_a_checkpoint_that_loads_and_drives(tmp_path):
+    config = load_config(None, {"budget": 256, "checkpoint_every": 128, "ppo.n_steps": 64, "ppo.batch_size": 64,
+                                "ppo.n_epochs": 1})
+    run_dir = train(config, tmp_path)
+    latest = json.loads((run_dir / "checkpoints" / "latest.json").read_text())
+    assert latest["agent_steps"] >= 256
+    checkpoints = sorted((run_dir / "checkpoints").glob("step-*"))
+    assert len(checkpoints) >= 2  # every 128 steps and at the end
+    assert json.loads((run_dir / "config.json").read_text())["budget"] == 256
+    assert list((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
+    env = arena.parallel_env()
+    try:
+        ego = LearnedEgo(run_dir / "checkpoints" / latest["checkpoint"], env=env)
+        observations, _ = env.reset(seed=0)
+        while env.agents:
+            observations, *_ = env.step(ego.act(observations))
+    finally:
+        env.close()
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    env = arena.parallel_env()
+    try:
+        model = SharedPPO(env, n_steps=32, batch_size=32, n_epochs=1, seed=0)
+        model.learn(total_timesteps=64)
+        path = save_checkpoint(model.policy, tmp_path_factory.mktemp("ck") / "policy", algorithm="ppo",
+                               observation_layout=env.layout.describe(), config={"env": {"observation": {}}})
+        observations, _ = env.reset(seed=5)
+        batch = np.stack([observations[a] for a in sorted(observations)])
+        actions, _ = model.policy.predict(batch, deterministic=True)
+    finally:
+        env.close()
+    return path, batch, actions
+
+
+def test_save_load_round_trip_gives_identical_actions(checkpoint):
+    path, batch, actions = checkpoint
+    policy, meta = load_policy(path)
+    again, _ = policy.predict(batch, deterministic=True)
+    assert np.array_equal(again, actions)
+    assert meta["algorithm"] == "ppo" and meta["observation"]["size"] == batch.shape[1]
+    assert len(meta["weights_sha256"]) == 64 and "torch" in meta["versions"]
+
+
+def copy_of(path, tmp_path):
+    import shutil
+
+    target = tmp_path / "copy"
+    shutil.copytree(path, target)
+    return target
+
+
+def test_a_code_executing_payload_runs_nothing(checkpoint, tmp_path):
+    path, _, _ = checkpoint
+    target = copy_of(path, tmp_path)
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    (target / "weights.safetensors").write_bytes(pickle.dumps(Payload()))
+    meta = json.loads((target / "meta.json").read_text())
+    import hashlib
+    meta["weights_sha256"] = hashlib.sha256((target / "weights.safetensors").read_bytes()).hexdigest()
+    (target / "meta.json").write_text(json.dumps(meta))  # even with a matching hash
+    with pytest.raises(CheckpointError, match="not a safetensors file"):
+        load_policy(target)
+    assert not marker.exists()
+
+
+def test_tampered_and_truncated_weights_are_one_clear_error(checkpoint, tmp_path):
+    path, _, _ = checkpoint
+    target = copy_of(path, tmp_path)
+    data = (target / "weights.safetensors").read_bytes()
+    (target / "weights.safetensors").write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match="SHA-256 does not match"):
+        load_policy(target)
+    (target / "weights.safetensors").write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+    with pytest.raises(CheckpointError, match="SHA-256 does not match"):
+        load_policy(target)
+
+
+def test_observation_size_mismatch_names_both_sizes(checkpoint, make_env):
+    path, batch, _ = checkpoint
+    env = make_env(observation={"max_vehicles": 4})
+    with pytest.raises(CheckpointError, match=f"size {batch.shape[1]}, the env gives {env.layout.size}"):
+        LearnedEgo(path, env=env)
+
+
+def test_missing_checkpoint_is_a_clear_error(tmp_path):
+    with pytest.raises(CheckpointError, match="not a checkpoint"):
+        load_policy(tmp_path / "nothing")
+
+
+def test_train_config_rejects_unknown_keys_and_bad_values(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"budgett": 10}))
+    with pytest.raises(arena.ConfigError, match="budgett: unknown config key; did you mean 'budget'"):
+        load_config(bad, {})
+    with pytest.raises(arena.ConfigError, match="sigma"):
+        load_config(None, {"env.sigma": 1.5})
+    with pytest.raises(arena.ConfigError, match="algorithm: 'dqn' is not implemented yet"):
+        train(TrainConfig(algorithm="dqn"), tmp_path)
