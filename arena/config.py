@@ -207,6 +207,9 @@ class EnvConfig:
     """"libsumo" (in-process, fast) or "traci" (SUMO as a child process; can show sumo-gui)."""
     gui: bool = False
     """Show sumo-gui (needs backend="traci" and a display)."""
+    ego_control: str = "policy"
+    """"policy": the egos drive by the actions they are given, SUMO's safety checks off;
+    "sumo": SUMO's own safe driver drives them and actions are ignored (a baseline)."""
     record_cams: bool = True
     """Keep every transmitted CAM, true and claimed, for analysis (``env.cam_log()``)."""
     adversaries: AdversaryConfig = AdversaryConfig()
@@ -239,6 +242,8 @@ class EnvConfig:
         _require(self.depart_window_s is None or self.depart_window_s >= 0, "depart_window_s",
                  f"must be >= 0 or None, got {self.depart_window_s}")
         _require(self.backend in BACKENDS, "backend", f"must be one of {BACKENDS}, got {self.backend!r}")
+        _require(self.ego_control in ("policy", "sumo"), "ego_control",
+                 f"must be 'policy' or 'sumo', got {self.ego_control!r}")
         _require(not self.gui or self.backend == "traci", "gui", "sumo-gui needs backend='traci'")
 
 

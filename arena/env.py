@@ -99,6 +99,7 @@ class IntersectionEnv(ParallelEnv):
                 f"{self.scenario.name!r} (approaches are {self.scenario.approach_length_m} m); egos start outside it"
             )
         self.max_speed_mps = config.max_speed_mps or self.scenario.speed_limit_mps
+        self.policy_drives = config.ego_control == "policy"
         self.steps_per_action = int(round(config.decision_interval_s / STEP_LENGTH_S))
         self.max_episode_steps = int(round(config.max_episode_s / STEP_LENGTH_S))
 
@@ -213,6 +214,8 @@ class IntersectionEnv(ParallelEnv):
             action = int(actions[agent])
             if action not in (0, 1, 2):
                 raise ValueError(f"action for {agent}: {action} is not in Discrete(3)")
+            if not self.policy_drives:
+                continue  # SUMO's own driver has the wheel
             speed = float(track.last_row[2])
             target = min(max(speed + ACTION_SPEED_SIGN[action] * self.config.delta_v_mps, 0.0), self.max_speed_mps)
             sumo.vehicle.setSpeed(agent, target)
@@ -424,8 +427,9 @@ class IntersectionEnv(ParallelEnv):
             track.last_row = row_state = state[row]
             if track.inserted_at_s is None:
                 track.inserted_at_s = now
-                sumo.vehicle.setSpeedMode(track.agent, EGO_SPEED_MODE)
-                sumo.vehicle.setSpeed(track.agent, float(row_state[2]))
+                if self.policy_drives:
+                    sumo.vehicle.setSpeedMode(track.agent, EGO_SPEED_MODE)
+                    sumo.vehicle.setSpeed(track.agent, float(row_state[2]))
             if track.outcome is not None:
                 continue
             if math.hypot(row_state[0] - cx, row_state[1] - cy) < self.zone_radius_m:

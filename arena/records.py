@@ -5,7 +5,8 @@ temporary file and an atomic rename, so concurrent or interrupted writers never 
 half-written part where a reader sees it, and appending never rewrites earlier results.
 ``read_records(folder)`` loads the whole folder into one pandas DataFrame.
 
-The row format (the same for the demo and ``egos.evaluate``): run, scenario, policy, sigma,
+The row format (the same for the demo and ``egos.evaluate``): run, scenario, policy,
+sigma_train (the sigma a learned policy trained at; NaN for scripted ones), sigma (the test sigma),
 adversary_mix (the kinds and weights sigma drew from), n_adversaries, seed, episode, agent,
 route, outcome, dt, min_ttc_s, min_gap_m, crossing_time_s, collision_partner,
 collision_partner_kind, collision_partner_attack (the partner's CAM attack, if an adversary),
@@ -21,12 +22,13 @@ from typing import Iterable
 
 import pandas as pd
 
-RECORD_COLUMNS = ("run", "scenario", "policy", "sigma", "adversary_mix", "n_adversaries", "seed", "episode", "agent",
+RECORD_COLUMNS = ("run", "scenario", "policy", "sigma_train", "sigma", "adversary_mix", "n_adversaries", "seed", "episode", "agent",
                   "route", "outcome", "dt", "min_ttc_s", "min_gap_m", "crossing_time_s", "collision_partner",
                   "collision_partner_kind", "collision_partner_attack", "sumo_seed")
 
 
-def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str, seed: int, episode: int) -> list[dict]:
+def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str, seed: int, episode: int,
+                    sigma_train: float = math.nan) -> list[dict]:
     """Rows for one finished episode from each ego's final ``info``."""
     rows = []
     specs = {v.vehicle_id: v for v in env.population.vehicles}
@@ -35,7 +37,8 @@ def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str,
     for agent, info in sorted(final_infos.items()):
         partner = specs.get(info["collision_partner"])
         rows.append({
-            "run": run, "scenario": env.scenario.name, "policy": policy, "sigma": env.config.sigma,
+            "run": run, "scenario": env.scenario.name, "policy": policy, "sigma_train": sigma_train,
+            "sigma": env.config.sigma,
             "adversary_mix": mix, "n_adversaries": n_adversaries,
             "seed": seed, "episode": episode, "agent": agent, "route": info["route"],
             "outcome": info["outcome"], "dt": info["dt"], "min_ttc_s": info["min_ttc_s"],

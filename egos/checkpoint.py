@@ -31,9 +31,11 @@ import numpy as np
 import torch as th
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
-from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.dqn.policies import DQNPolicy
 
 FORMAT_VERSION = 1
+POLICY_CLASSES = {"ppo": ActorCriticPolicy, "dqn": DQNPolicy}
 WEIGHTS, META = "weights.safetensors", "meta.json"
 
 
@@ -68,7 +70,7 @@ def git_revision() -> str:
         return "unknown"
 
 
-def save_checkpoint(policy: ActorCriticPolicy, path: str | Path, *, algorithm: str, observation_layout: dict,
+def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, observation_layout: dict,
                     config: dict, extra: dict | None = None) -> Path:
     """Write ``policy`` as a checkpoint folder at ``path`` (atomically; an existing one is replaced)."""
     path = Path(path)
@@ -116,7 +118,7 @@ def read_meta(path: str | Path) -> dict:
     return meta
 
 
-def load_policy(path: str | Path, *, observation_size: int | None = None) -> tuple[ActorCriticPolicy, dict]:
+def load_policy(path: str | Path, *, observation_size: int | None = None) -> tuple[BasePolicy, dict]:
     """The policy and metadata of a checkpoint, after the hash, format and shape checks."""
     path = Path(path)
     meta = read_meta(path)
@@ -130,7 +132,10 @@ def load_policy(path: str | Path, *, observation_size: int | None = None) -> tup
         state = load_file(str(path / WEIGHTS))
     except (SafetensorError, OSError, ValueError) as exc:
         raise CheckpointError(f"{path / WEIGHTS}: not a safetensors file ({exc})") from None
-    policy = ActorCriticPolicy(
+    policy_class = POLICY_CLASSES.get(meta.get("algorithm"))
+    if policy_class is None:
+        raise CheckpointError(f"{path}: unknown algorithm {meta.get('algorithm')!r}; known: {sorted(POLICY_CLASSES)}")
+    policy = policy_class(
         gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32),
         gymnasium.spaces.Discrete(int(meta["action_space"]["n"])),
         lr_schedule=lambda _: 0.0, net_arch=meta["net_arch"],

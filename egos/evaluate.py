@@ -3,10 +3,12 @@
     python -m egos.evaluate --policy cam_trusting|keep_speed|random|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
         --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--out runs]
 
-Each cell (adversary kind, sigma) drives the same seeds (seed .. seed + episodes - 1), so cells
-are paired comparisons; sigma = 0 is one honest cell. Prints per cell the collision, near-miss,
-success and timeout rates and mean DT with 95 % intervals, and writes per-episode records
-(``arena.records``) and the resolved settings under ``OUT/evaluate-<time>/``.
+Every policy drives every cell (adversary kind, sigma_test) on the same seeds (seed .. seed +
+episodes - 1), so all comparisons are paired; sigma = 0 is one honest cell. Prints per policy
+and cell the collision, near-miss, success and timeout rates and mean DT with 95 % intervals,
+and writes under ``OUT/evaluate-<time>/``: per-episode records (``arena.records``, one call to
+read), the resolved settings, and the sigma_train x sigma_test tables (``egos.tables``:
+``tables.md`` and heatmaps).
 """
 from __future__ import annotations
 
@@ -20,10 +22,12 @@ from tqdm import tqdm
 
 import arena
 from arena.records import episode_records, outcome_table, read_records, write_records
-from egos.policies import POLICIES, make_policy, observation_settings
+from egos.policies import POLICIES, env_settings, make_policy
+from egos.tables import write_tables
 
 
-def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None) -> list[dict]:
+def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None,
+                    sigma_train: float = float("nan")) -> list[dict]:
     """Run one episode per seed with ``policy``; returns the per-ego records."""
     rows = []
     for episode, seed in enumerate(seeds):
@@ -32,7 +36,8 @@ def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm |
         while env.agents:
             observations, _, terminations, truncations, infos = env.step(policy.act(observations))
             finals.update({a: infos[a] for a in infos if terminations[a] or truncations[a]})
-        rows += episode_records(env, finals, run=run, policy=policy.name, seed=seed, episode=episode)
+        rows += episode_records(env, finals, run=run, policy=policy.name, seed=seed, episode=episode,
+                                sigma_train=sigma_train)
         if progress is not None:
             progress.update(1)
     return rows
@@ -44,26 +49,59 @@ def cells(sigmas: list[float], kinds: list[str]) -> list[tuple[str, float]]:
     return out + [(kind, sigma) for kind in kinds for sigma in sigmas if sigma > 0.0]
 
 
+def sigma_train_of(policy_name: str) -> float:
+    """The sigma a checkpoint trained at (NaN for a scripted policy)."""
+    from egos.checkpoint import read_meta
+
+    if (Path(policy_name) / "meta.json").is_file():
+        return float(read_meta(policy_name)["config"]["env"]["sigma"])
+    return float("nan")
+
+
+def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: list[int], *,
+             scenario: str = arena.DEFAULT_SCENARIO, records_dir: str | Path, run: str) -> list[dict]:
+    """Drive every policy through every (kind, sigma) cell on ``seeds``; append the records."""
+    plan = []
+    for name in policies:
+        needs = env_settings(name)  # checks the policy name or checkpoint
+        for kind, sigma in cells(sigmas, kinds):
+            settings = {"scenario": scenario, **needs, "sigma": sigma}
+            if kind != "honest":
+                settings["adversaries"] = {"mix": {kind: 1.0}}
+            arena.make_config(**settings)  # validates sigma, names and keys before any driving
+            plan.append((name, kind, sigma, settings))
+    with tqdm(total=len(plan) * len(seeds), desc="drive tests", unit="episode") as progress:
+        for name, kind, sigma, settings in plan:
+            env = arena.parallel_env(**settings)
+            try:
+                policy = make_policy(name, env, np.random.default_rng(seeds[0]))
+                rows = run_drive_tests(env, policy, seeds, run=run, progress=progress, sigma_train=sigma_train_of(name))
+            finally:
+                env.close()
+            write_records(rows, records_dir)
+    return [dict(policy=n, kind=k, sigma=s, settings=c) for n, k, s, c in plan]
+
+
 def format_cells(table) -> str:
-    header = (f"{'adversaries':<20} {'sigma':>5} {'drives':>6} {'collision':>13} {'near miss':>13} "
+    header = (f"{'policy':<28} {'adversaries':<20} {'sigma':>5} {'drives':>6} {'collision':>13} {'near miss':>13} "
               f"{'success':>13} {'timeout':>13} {'mean DT':>15}")
     lines = [header, "-" * len(header)]
     for _, r in table.iterrows():
         rates = [f"{r[f'{o}_rate']:.3f}±{r[f'{o}_ci95']:.3f}" for o in ("collision", "near_miss", "success", "timeout")]
-        lines.append(f"{r['cell']:<20} {r['sigma']:>5.2f} {r['drives']:>6} " + " ".join(f"{c:>13}" for c in rates)
-                     + f" {r['mean_dt']:>8.3f}±{r['mean_dt_ci95']:.3f}")
+        lines.append(f"{r['policy'][:28]:<28} {r['cell']:<20} {r['sigma']:>5.2f} {r['drives']:>6} "
+                     + " ".join(f"{c:>13}" for c in rates) + f" {r['mean_dt']:>8.3f}±{r['mean_dt_ci95']:.3f}")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="cam_trusting",
-                        help=f"one of {list(POLICIES)} or a checkpoint folder (egos.train)")
-    parser.add_argument("--sigma", default="0,0.3", help="comma-separated sigma values in [0, 1]")
+                        help=f"comma-separated: {list(POLICIES)} or checkpoint folders (egos.train)")
+    parser.add_argument("--sigma", default="0,0.3", help="comma-separated sigma_test values in [0, 1]")
     parser.add_argument("--kinds", default="passive_non_evident,active_evident",
                         help="comma-separated adversary kinds (arena.registry.adversary_kinds())")
     parser.add_argument("--episodes", type=int, default=50, help="episodes per cell")
-    parser.add_argument("--seed", type=int, default=0, help="first seed; the same seeds for every cell")
+    parser.add_argument("--seed", type=int, default=0, help="first seed; the same seeds for every policy and cell")
     parser.add_argument("--scenario", default=arena.DEFAULT_SCENARIO, choices=arena.available_scenarios())
     parser.add_argument("--out", default="runs")
     args = parser.parse_args(argv)
@@ -72,47 +110,31 @@ def main(argv: list[str] | None = None) -> Path:
     except ValueError:
         parser.error(f"--sigma: not a list of numbers: {args.sigma!r}")
     kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
+    policies = [p.strip() for p in args.policy.split(",") if p.strip()]
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-
-    # Check the policy and every cell's settings first, so bad input fails before any driving.
-    try:
-        settings = {"scenario": args.scenario, "observation": observation_settings(args.policy)}
-    except ValueError as exc:
-        parser.error(str(exc))
-    plan = []
-    for kind, sigma in cells(sigmas, kinds):
-        cell_settings = dict(settings, sigma=sigma)
-        if kind != "honest":
-            cell_settings["adversaries"] = {"mix": {kind: 1.0}}
-        arena.make_config(**cell_settings)  # validates sigma, names and keys
-        plan.append((kind, sigma, cell_settings))
-
     run = f"evaluate-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir = Path(args.out) / run
     records_dir = run_dir / "records"
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.json").write_text(json.dumps(
-        {"policy": args.policy, "seeds": [args.seed, args.seed + args.episodes - 1],
-         "cells": [{"kind": k, "sigma": s, "env": arena.config_to_dict(arena.make_config(**c))} for k, s, c in plan]},
-        indent=2))
     seeds = [args.seed + i for i in range(args.episodes)]
-    with tqdm(total=len(plan) * len(seeds), desc="drive tests", unit="episode") as progress:
-        for kind, sigma, cell_settings in plan:
-            env = arena.parallel_env(**cell_settings)
-            try:
-                policy = make_policy(args.policy, env, np.random.default_rng(args.seed))
-                rows = run_drive_tests(env, policy, seeds, run=run, progress=progress)
-            finally:
-                env.close()
-            write_records(rows, records_dir)
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        plan = evaluate(policies, sigmas, kinds, seeds, scenario=args.scenario, records_dir=records_dir, run=run)
+    except ValueError as exc:  # a bad policy, sigma, kind or key: one clear message
+        parser.error(str(exc))
+    (run_dir / "config.json").write_text(json.dumps(
+        {"policies": policies, "seeds": [seeds[0], seeds[-1]],
+         "cells": [{**p, "settings": arena.config_to_dict(arena.make_config(**p["settings"]))} for p in plan]},
+        indent=2))
     records = read_records(records_dir)
     records["cell"] = np.where(records["sigma"] > 0, records["adversary_mix"].str.split(":").str[0], "honest")
-    table = outcome_table(records, by=["cell", "sigma"])
-    print(f"\nDrive tests of {args.policy} on {args.scenario}, {args.episodes} episodes per cell, "
+    table = outcome_table(records, by=["policy", "cell", "sigma"])
+    print(f"\nDrive tests on {args.scenario}, {args.episodes} episodes per cell, "
           f"{records['agent'].nunique()} egos per episode (rates with 95 % intervals):\n")
     print(format_cells(table))
-    print(f"\nPer-episode records: {records_dir.resolve()}  (arena.records.read_records)")
+    tables = write_tables(records, run_dir)
+    print(f"\nsigma tables: {tables.resolve()} (and mean_dt.png, collision_rate.png, near_miss_rate.png)")
+    print(f"Per-episode records: {records_dir.resolve()}  (arena.records.read_records)")
     return run_dir
 
 

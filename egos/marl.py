@@ -1,4 +1,4 @@
-"""One shared policy for every ego of a PettingZoo ParallelEnv, learned with stable-baselines3 PPO.
+"""One shared policy for every ego of a PettingZoo ParallelEnv, learned with stable-baselines3 (PPO, DQN).
 
 stable-baselines3 learns from a VecEnv with a fixed number of environments that all step
 together and reset on their own. A multi-ego episode does not fit that: an ego that crashes or
@@ -22,7 +22,7 @@ from typing import Callable
 import gymnasium
 import numpy as np
 import torch as th
-from stable_baselines3 import PPO
+from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import obs_as_tensor
@@ -159,3 +159,72 @@ class SharedPPO(PPO):
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+
+class SharedDQN(DQN):
+    """DQN over every ego of ``parallel_env`` with one shared Q-network.
+
+    Off-policy learning needs no columns: every live ego acts (epsilon-greedy, each ego its own
+    coin, in one batched forward pass) and each of its real transitions enters the replay buffer
+    on its own (a one-slot buffer), with its own observation, next observation, reward and done;
+    a drive cut by the time limit is stored as a timeout, so SB3 bootstraps it. Exploration and
+    target updates advance per agent transition.
+    """
+
+    def __init__(self, parallel_env, *, episode_seed: int = 0, policy: str = "MlpPolicy", **dqn_kwargs) -> None:
+        agents = list(parallel_env.possible_agents)
+        observation_space, action_space = parallel_env.observation_space(agents[0]), parallel_env.action_space(agents[0])
+        super().__init__(policy, SpacesOnlyVecEnv(1, observation_space, action_space), **dqn_kwargs)
+        self.parallel_env = parallel_env
+        self._episode_rng = np.random.default_rng(episode_seed)
+        self._explore_rng = np.random.default_rng(episode_seed + 1)
+        self._observations: dict | None = None
+        self._returns: dict[str, float] = {}
+        self._lengths: dict[str, int] = {}
+
+    def _new_episode(self) -> None:
+        self._observations, _ = self.parallel_env.reset(seed=int(self._episode_rng.integers(0, 2**31 - 1)))
+        self._returns = {a: 0.0 for a in self._observations}
+        self._lengths = {a: 0 for a in self._observations}
+
+    def collect_rollouts(self, env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,
+                         log_interval=None):
+        from stable_baselines3.common.type_aliases import RolloutReturn
+
+        self.policy.set_training_mode(False)
+        callback.on_rollout_start()
+        penv = self.parallel_env
+        collected, episodes = 0, 0
+        while collected < train_freq.frequency:
+            if self._observations is None or not penv.agents:
+                self._new_episode()
+            live = list(penv.agents)
+            batch = np.stack([self._observations[a] for a in live])
+            greedy, _ = self.policy.predict(batch, deterministic=True)
+            explore = self._explore_rng.random(len(live)) < (1.0 if self.num_timesteps < learning_starts
+                                                              else self.exploration_rate)
+            actions = np.where(explore, self._explore_rng.integers(0, self.action_space.n, len(live)), greedy)
+            new_obs, rewards, terminations, truncations, infos = penv.step(
+                {a: int(actions[i]) for i, a in enumerate(live)})
+            for i, agent in enumerate(live):
+                done = bool(terminations[agent] or truncations[agent])
+                timeout = bool(truncations[agent] and not terminations[agent])
+                replay_buffer.add(batch[i][None], new_obs[agent][None], np.array([[actions[i]]]),
+                                  np.array([rewards[agent]], dtype=np.float32), np.array([done]),
+                                  [{"TimeLimit.truncated": timeout}])
+                self._returns[agent] += float(rewards[agent])
+                self._lengths[agent] += 1
+                if done:
+                    episodes += 1
+                    self.ep_info_buffer.extend([{"r": self._returns[agent], "l": self._lengths[agent],
+                                                 "outcome": infos[agent].get("outcome")}])
+                self.num_timesteps += 1
+                collected += 1
+                self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+                self._on_step()
+            self._observations = new_obs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return RolloutReturn(collected, episodes, continue_training=False)
+        callback.on_rollout_end()
+        return RolloutReturn(collected, episodes, continue_training=True)

@@ -14,21 +14,26 @@ import numpy as np
 
 from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
 from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
-from egos.scripted import KeepSpeedEgo, RandomEgo
+from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
-POLICIES = ("cam_trusting", "keep_speed", "random")
+POLICIES = ("cam_trusting", "keep_speed", "random", "sumo_driver")
 
 
 def _is_checkpoint(name: str) -> bool:
     return (Path(name) / "meta.json").is_file()
 
 
-def observation_settings(name: str) -> dict:
-    """The env's ``observation`` settings a policy needs ({} for any); a checkpoint's are its own."""
+def env_settings(name: str) -> dict:
+    """The env settings a policy needs ({} for any): a checkpoint's observation layout is its own,
+    the CAM-trusting ego needs heading, signals and presence, SUMO's driver needs the wheel."""
     check_policy(name)
     if _is_checkpoint(name):
-        return dict(read_meta(name)["config"]["env"]["observation"])
-    return dict(REQUIRED_OBSERVATION) if name == "cam_trusting" else {}
+        return {"observation": dict(read_meta(name)["config"]["env"]["observation"])}
+    if name == "cam_trusting":
+        return {"observation": dict(REQUIRED_OBSERVATION)}
+    if name == "sumo_driver":
+        return {"ego_control": "sumo"}
+    return {}
 
 
 def check_policy(name: str) -> None:
@@ -46,4 +51,8 @@ def make_policy(name: str, env, rng: np.random.Generator):
         return CamTrustingEgo(env)
     if name == "keep_speed":
         return KeepSpeedEgo()
+    if name == "sumo_driver":
+        if env.policy_drives:
+            raise ValueError("policy: sumo_driver needs an env built with ego_control='sumo'")
+        return SumoDriverEgo()
     return RandomEgo(rng)

@@ -8,7 +8,7 @@ flags above overriding its field. A run folder ``OUT/train-<time>/`` receives th
 (``config.json``), TensorBoard logs (``tensorboard/``), checkpoints every ``checkpoint_every`` agent
 steps and at the end (``checkpoints/step-<n>/``, safe format, see ``egos.checkpoint``) and
 ``checkpoints/latest.json`` naming the newest. A progress bar shows agent steps, rate and ETA.
-Only PPO is implemented so far (``egos.marl.SharedPPO``); ``--algo dqn`` says so.
+``--algo ppo`` learns with ``egos.marl.SharedPPO``, ``--algo dqn`` with ``egos.marl.SharedDQN``.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from tqdm import tqdm
 import arena
 from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
 from egos.checkpoint import save_checkpoint
-from egos.marl import SharedPPO
+from egos.marl import SharedDQN, SharedPPO
 
 ALGORITHMS = ("ppo", "dqn")
 
@@ -51,6 +51,28 @@ class PPOConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class DQNConfig:
+    """stable-baselines3 DQN settings; steps count agent transitions."""
+
+    learning_rate: float = 1e-4
+    buffer_size: int = 100_000
+    learning_starts: int = 1_000
+    batch_size: int = 64
+    train_freq: int = 4
+    gradient_steps: int = 1
+    target_update_interval: int = 1_000
+    exploration_fraction: float = 0.3
+    exploration_final_eps: float = 0.05
+    gamma: float = 0.99
+    net_arch: tuple[int, ...] = (64, 64)
+
+    def __post_init__(self) -> None:
+        _require(self.buffer_size > 0, "dqn.buffer_size", f"must be positive, got {self.buffer_size}")
+        _require(self.train_freq > 0, "dqn.train_freq", f"must be positive, got {self.train_freq}")
+        _require(0 <= self.exploration_final_eps <= 1, "dqn.exploration_final_eps", "must be in [0, 1]")
+
+
+@dataclasses.dataclass(frozen=True)
 class TrainConfig:
     algorithm: str = "ppo"
     seed: int = 0
@@ -61,6 +83,7 @@ class TrainConfig:
     """Agent steps between checkpoints (there is always one at the end)."""
     env: EnvConfig = EnvConfig()
     ppo: PPOConfig = PPOConfig()
+    dqn: DQNConfig = DQNConfig()
 
     def __post_init__(self) -> None:
         _require(self.algorithm in ALGORITHMS, "algorithm", f"must be one of {ALGORITHMS}, got {self.algorithm!r}")
@@ -100,23 +123,32 @@ class TrainingProgress(BaseCallback):
         self.bar.close()
 
 
+def make_model(config: TrainConfig, env, tensorboard: Path):
+    """The shared-policy learner for ``config.algorithm``."""
+    common = {"seed": config.seed, "episode_seed": config.seed, "tensorboard_log": str(tensorboard), "verbose": 0}
+    if config.algorithm == "ppo":
+        p = config.ppo
+        return SharedPPO(env, n_steps=p.n_steps, batch_size=p.batch_size, n_epochs=p.n_epochs,
+                         learning_rate=p.learning_rate, gamma=p.gamma, gae_lambda=p.gae_lambda, ent_coef=p.ent_coef,
+                         clip_range=p.clip_range, policy_kwargs={"net_arch": list(p.net_arch)}, **common)
+    d = config.dqn
+    return SharedDQN(env, learning_rate=d.learning_rate, buffer_size=d.buffer_size, learning_starts=d.learning_starts,
+                     batch_size=d.batch_size, train_freq=d.train_freq, gradient_steps=d.gradient_steps,
+                     target_update_interval=d.target_update_interval, exploration_fraction=d.exploration_fraction,
+                     exploration_final_eps=d.exploration_final_eps, gamma=d.gamma,
+                     policy_kwargs={"net_arch": list(d.net_arch)}, **common)
+
+
 def train(config: TrainConfig, out: str | Path = "runs") -> Path:
     """Train per ``config``; returns the run folder."""
-    if config.algorithm != "ppo":
-        raise ConfigError(f"algorithm: {config.algorithm!r} is not implemented yet (only 'ppo')")
     run_dir = Path(out) / f"train-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
     checkpoints = run_dir / "checkpoints"
     checkpoints.mkdir(parents=True, exist_ok=True)
     resolved = config_to_dict(config)
     (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
     env = arena.parallel_env(config=config.env)
-    p = config.ppo
     try:
-        model = SharedPPO(env, episode_seed=config.seed, seed=config.seed, n_steps=p.n_steps,
-                          batch_size=p.batch_size, n_epochs=p.n_epochs, learning_rate=p.learning_rate,
-                          gamma=p.gamma, gae_lambda=p.gae_lambda, ent_coef=p.ent_coef, clip_range=p.clip_range,
-                          policy_kwargs={"net_arch": list(p.net_arch)}, tensorboard_log=str(run_dir / "tensorboard"),
-                          verbose=0)
+        model = make_model(config, env, run_dir / "tensorboard")
 
         def save(steps: int) -> None:
             path = save_checkpoint(model.policy, checkpoints / f"step-{steps:09d}", algorithm=config.algorithm,
@@ -127,7 +159,7 @@ def train(config: TrainConfig, out: str | Path = "runs") -> Path:
             os.replace(tmp, checkpoints / "latest.json")
 
         model.learn(total_timesteps=config.budget, callback=TrainingProgress(config.budget, config.checkpoint_every, save),
-                    tb_log_name="ppo")
+                    tb_log_name=config.algorithm)
         save(model.num_timesteps)
     finally:
         env.close()

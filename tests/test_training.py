@@ -164,5 +164,57 @@ def test_train_config_rejects_unknown_keys_and_bad_values(tmp_path):
         load_config(bad, {})
     with pytest.raises(arena.ConfigError, match="sigma"):
         load_config(None, {"env.sigma": 1.5})
-    with pytest.raises(arena.ConfigError, match="algorithm: 'dqn' is not implemented yet"):
-        train(TrainConfig(algorithm="dqn"), tmp_path)
+    with pytest.raises(arena.ConfigError, match="algorithm: must be one of"):
+        load_config(None, {"algorithm": "a2c"})
+
+
+def test_tiny_dqn_run_gives_a_checkpoint_that_loads(tmp_path):
+    config = load_config(None, {"algorithm": "dqn", "budget": 300, "checkpoint_every": 300,
+                                "dqn.learning_starts": 100, "dqn.buffer_size": 1000})
+    run_dir = train(config, tmp_path)
+    latest = json.loads((run_dir / "checkpoints" / "latest.json").read_text())
+    policy, meta = load_policy(run_dir / "checkpoints" / latest["checkpoint"])
+    assert meta["algorithm"] == "dqn"
+    env = arena.parallel_env()
+    try:
+        ego = LearnedEgo(run_dir / "checkpoints" / latest["checkpoint"], env=env)
+        observations, _ = env.reset(seed=0)
+        actions = ego.act(observations)
+        assert set(actions) == set(observations) and all(a in (0, 1, 2) for a in actions.values())
+    finally:
+        env.close()
+
+
+def test_sigma_tables_on_synthetic_records(tmp_path):
+    import pandas as pd
+
+    from egos.tables import sigma_tables, write_tables
+
+    rows = []
+    for policy, sigma_train, dts in (("ppo", 0.0, [1.0, 0.0, 1.0, 0.5]), ("cam_trusting", float("nan"), [1.0, 1.0])):
+        for dt in dts:
+            outcome = "collision" if dt == 0 else "near_miss" if dt < 1 else "success"
+            rows.append({"policy": policy, "sigma_train": sigma_train, "sigma": 0.3,
+                         "adversary_mix": "active_evident:1", "dt": dt, "outcome": outcome})
+    records = pd.DataFrame(rows)
+    tables = sigma_tables(records)
+    means, halves = tables["mean_dt"]
+    assert means.loc["ppo (sigma_train 0)", "active_evident 0.3"] == pytest.approx(0.625)
+    expected_half = 1.96 * np.std([1.0, 0.0, 1.0, 0.5], ddof=1) / 2.0
+    assert halves.loc["ppo (sigma_train 0)", "active_evident 0.3"] == pytest.approx(expected_half)
+    assert tables["collision_rate"][0].loc["ppo (sigma_train 0)", "active_evident 0.3"] == pytest.approx(0.25)
+    assert tables["near_miss_rate"][0].loc["cam_trusting", "active_evident 0.3"] == 0.0
+    markdown = write_tables(records, tmp_path).read_text()
+    assert "0.625 ± " in markdown and (tmp_path / "mean_dt.png").stat().st_size > 1000
+
+
+def test_sumo_driver_baseline_never_crashes_in_honest_traffic(make_env):
+    from egos.policies import env_settings, make_policy
+
+    env = make_env(**env_settings("sumo_driver"))
+    policy = make_policy("sumo_driver", env, np.random.default_rng(0))
+    for seed in range(10):
+        observations, _ = env.reset(seed=seed)
+        while env.agents:
+            observations, _, terminations, _, infos = env.step(policy.act(observations))
+            assert not any(infos[a].get("outcome") == "collision" for a in infos if terminations[a])

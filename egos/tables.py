@@ -1,0 +1,88 @@
+"""The paper's sigma_train x sigma_test tables (eq. 7-8) from drive-test records.
+
+Rows are policies (with the sigma they trained at), columns the test cells (adversary kind and
+sigma_test). Three tables: E(pi) = mean DT, the collision rate and the near-miss rate, each
+entry a mean with its 95 % interval. :func:`write_tables` writes them as Markdown
+(``tables.md``) and as PNG heatmaps (``<metric>.png``).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from arena.records import mean_ci95  # noqa: E402
+
+METRICS = {"mean_dt": ("E(pi) = mean DT", lambda g: g["dt"]),
+           "collision_rate": ("collision rate", lambda g: g["outcome"] == "collision"),
+           "near_miss_rate": ("near-miss rate", lambda g: g["outcome"] == "near_miss")}
+
+
+def _cell(records: pd.DataFrame) -> pd.Series:
+    kind = records["adversary_mix"].fillna("").str.split(":").str[0]
+    return np.where(records["sigma"] > 0, kind, "honest")
+
+
+def _row(records: pd.DataFrame) -> pd.Series:
+    train = records["sigma_train"].map(lambda s: "" if s is None or (isinstance(s, float) and math.isnan(s))
+                                       else f" (sigma_train {s:g})")
+    return records["policy"] + train
+
+
+def sigma_tables(records: pd.DataFrame) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
+    """Per metric: (means, 95 % half-widths), rows policies, columns "kind sigma_test"."""
+    frame = records.assign(row=_row(records), column=[f"{c} {s:g}" for c, s in zip(_cell(records), records["sigma"])])
+    out = {}
+    for metric, (_, values) in METRICS.items():
+        means, halves = {}, {}
+        for (row, column), group in frame.groupby(["row", "column"], sort=True):
+            means[(row, column)], halves[(row, column)] = mean_ci95(values(group))
+        index = pd.MultiIndex.from_tuples(list(means))
+        out[metric] = (pd.Series(means, index=index).unstack(), pd.Series(halves, index=index).unstack())
+    return out
+
+
+def markdown(tables: dict) -> str:
+    parts = []
+    for metric, (means, halves) in tables.items():
+        parts.append(f"### {METRICS[metric][0]} (mean ± 95 % interval)\n")
+        header = "| policy | " + " | ".join(means.columns) + " |"
+        parts += [header, "|" + "---|" * (len(means.columns) + 1)]
+        for row in means.index:
+            cells = [f"{means.loc[row, c]:.3f} ± {halves.loc[row, c]:.3f}" if not math.isnan(means.loc[row, c]) else "—"
+                     for c in means.columns]
+            parts.append(f"| {row} | " + " | ".join(cells) + " |")
+        parts.append("")
+    return "\n".join(parts)
+
+
+def heatmap(means: pd.DataFrame, title: str, path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * len(means.columns), 1.2 + 0.6 * len(means.index)))
+    image = ax.imshow(means.to_numpy(dtype=float), cmap="viridis", aspect="auto")
+    ax.set_xticks(range(len(means.columns)), means.columns, rotation=30, ha="right")
+    ax.set_yticks(range(len(means.index)), means.index)
+    for (i, j), value in np.ndenumerate(means.to_numpy(dtype=float)):
+        if not math.isnan(value):
+            ax.text(j, i, f"{value:.2f}", ha="center", va="center", color="white" if value < 0.6 else "black")
+    ax.set_title(title)
+    fig.colorbar(image, ax=ax)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def write_tables(records: pd.DataFrame, out_dir: str | Path) -> Path:
+    """Write ``tables.md`` and one heatmap PNG per metric into ``out_dir``; returns the Markdown path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tables = sigma_tables(records)
+    (out_dir / "tables.md").write_text(markdown(tables))
+    for metric, (means, _) in tables.items():
+        heatmap(means, METRICS[metric][0], out_dir / f"{metric}.png")
+    return out_dir / "tables.md"
