@@ -50,12 +50,16 @@ def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str,
     return rows
 
 
-def write_records(rows: Iterable[dict], folder: str | Path) -> Path:
-    """Append ``rows`` to the results folder as one new Parquet part; returns the part's path."""
+def write_records(rows: Iterable[dict], folder: str | Path, *, part: str | None = None) -> Path:
+    """Append ``rows`` to the results folder as one new Parquet part; returns the part's path.
+
+    ``part`` names the part (``part-<part>.parquet``): writing the same part again replaces it,
+    which is how a resumed job re-does a unit of work without counting it twice.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     frame = pd.DataFrame(list(rows), columns=list(RECORD_COLUMNS))
-    name = f"part-{uuid.uuid4().hex}.parquet"
+    name = f"part-{part or uuid.uuid4().hex}.parquet"
     tmp = folder / f".{name}.tmp"  # readers skip hidden files
     frame.to_parquet(tmp, index=False)
     os.replace(tmp, folder / name)

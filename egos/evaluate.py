@@ -13,6 +13,7 @@ read), the resolved settings, and the sigma_train x sigma_test tables (``egos.ta
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import time
 from pathlib import Path
@@ -59,8 +60,13 @@ def sigma_train_of(policy_name: str) -> float:
 
 
 def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: list[int], *,
-             scenario: str = arena.DEFAULT_SCENARIO, records_dir: str | Path, run: str) -> list[dict]:
-    """Drive every policy through every (kind, sigma) cell on ``seeds``; append the records."""
+             scenario: str = arena.DEFAULT_SCENARIO, records_dir: str | Path, run: str,
+             named_parts: bool = False) -> list[dict]:
+    """Drive every policy through every (kind, sigma) cell on ``seeds``; append the records.
+
+    With ``named_parts`` each cell's records go to a part named after the cell, so driving a
+    cell again (a resumed sweep) replaces its records instead of adding a second copy.
+    """
     plan = []
     for name in policies:
         needs = env_settings(name)  # checks the policy name or checkpoint
@@ -78,7 +84,9 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
                 rows = run_drive_tests(env, policy, seeds, run=run, progress=progress, sigma_train=sigma_train_of(name))
             finally:
                 env.close()
-            write_records(rows, records_dir)
+            part = hashlib.sha1(f"{name}|{kind}|{sigma:g}|{seeds[0]}|{len(seeds)}".encode()).hexdigest() \
+                if named_parts else None
+            write_records(rows, records_dir, part=part)
     return [dict(policy=n, kind=k, sigma=s, settings=c) for n, k, s, c in plan]
 
 

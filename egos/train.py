@@ -139,9 +139,9 @@ def make_model(config: TrainConfig, env, tensorboard: Path):
                      policy_kwargs={"net_arch": list(d.net_arch)}, **common)
 
 
-def train(config: TrainConfig, out: str | Path = "runs") -> Path:
-    """Train per ``config``; returns the run folder."""
-    run_dir = Path(out) / f"train-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
+def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
+    """Train per ``config`` into ``run_dir`` (default: a new ``OUT/train-<time>-seed<n>``); returns it."""
+    run_dir = Path(run_dir) if run_dir is not None else Path(out) / f"train-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
     checkpoints = run_dir / "checkpoints"
     checkpoints.mkdir(parents=True, exist_ok=True)
     resolved = config_to_dict(config)
