@@ -4,9 +4,11 @@
     env = arena.parallel_env(scenario="cross_priority", n_egos=2, channel={"loss_prob": 0.1})
     observations, infos = env.reset(seed=0)
 
-Modules: ``sumo`` (SUMO's lifecycle), ``scenario`` (the nets in ``sumo_nets/``), ``config``
-(typed settings), ``cam`` (the V2X channel and its falsification hook), ``population`` (who
-drives), ``observation`` (eq. 2-3), ``geometry`` and ``scoring`` (ground-truth closeness and the
+Modules: ``sumo`` (SUMO's lifecycle), ``scenario`` (the nets in ``sumo_nets/``), ``junction``
+(lanes, movement paths and conflict points of a net), ``config`` (typed settings), ``cam`` (the
+V2X channel and its falsification hook), ``population`` (who drives, sigma), ``registry`` (the
+seams adversaries plug into, found by entry point), ``misbehaviour`` (plausibility checks of
+claims), ``observation`` (eq. 2-3), ``geometry`` and ``scoring`` (ground-truth closeness and the
 drive-test score of eq. 6), ``env`` (the ParallelEnv), ``render`` (frames and GIFs) and
 ``records`` (per-episode results). This package imports nothing from egos, adversaries or league.
 """

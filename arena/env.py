@@ -9,6 +9,11 @@ Design (PettingZoo's pattern: a plain simulation behind a thin env):
   nothing that happens between two decisions is missed.
 * Agents are ``ego_0 ... ego_{K-1}``, each with a role (``env.roles``); only "ego" exists now,
   and a later role (an attacker) adds agents without changing the API.
+* sigma turns non-agent vehicles into adversaries (``arena.population.assign_adversaries``);
+  their behaviour and CAM attacks come by name from ``arena.registry`` (installed packages
+  declare them), are driven on entering the road and at every decision instant, and lie through
+  the channel's per-sender hook. Optional misbehaviour checks run on every claim
+  (``config.misbehaviour``).
 * Egos drive with SUMO's safety checks off (speed mode 38: acceleration and deceleration
   limits kept, safe speed and right of way ignored) so that a policy can crash; honest
   vehicles are SUMO's own driver and respect right of way.
@@ -61,7 +66,6 @@ class EgoTrack:
     partner_kind: str | None = None
     last_row: np.ndarray | None = None  # last true (x, y, speed, heading, accel, signals)
     minima: dict = dataclasses.field(default_factory=dict)  # other id -> [min TTC, min gap]
-    reported: bool = False
     min_gap: float = math.inf  # [m], exact below GAP_EXACT_BELOW_M, a lower bound above it
 
     @property
@@ -513,7 +517,6 @@ class IntersectionEnv(ParallelEnv):
         self.agents.remove(agent)
         self.channel.remove_receiver(agent)
         track = self._tracks[agent]
-        track.reported = True
         if track.outcome in ("crossed", "timeout") and agent in self._ids:
             self.sim.sumo.vehicle.setSpeedMode(agent, SUMO_DEFAULT_SPEED_MODE)
             self.sim.sumo.vehicle.setSpeed(agent, -1)
