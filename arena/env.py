@@ -39,6 +39,7 @@ from arena.cam import CAM_FIELDS, CamChannel
 from arena import registry
 from arena.config import AdversaryConfig, ConfigError, EnvConfig
 from arena.geometry import PathHistory
+from arena.junction import movement_edges
 from arena.observation import ObservationLayout
 from arena.population import Population, assign_adversaries, ego_ids, sample_population
 from arena.scenario import load_scenario
@@ -168,7 +169,9 @@ class IntersectionEnv(ParallelEnv):
         self._adversaries = self._make_adversaries(population, rng)
         self._slot_of = {v.vehicle_id: i for i, v in enumerate(population.vehicles)}
         self._length_of_slot, self._width_of_slot = self._add_vehicles(population)
-        self._paths = PathHistory(len(population.vehicles))
+        geometry = self.geometry
+        self._paths = PathHistory(len(population.vehicles),
+                                  [geometry.route_paths(*movement_edges(v.route_id)) for v in population.vehicles])
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
         for vehicle_id, behaviour in self._adversaries.items():
             self.channel.set_hook(vehicle_id, behaviour.attack)

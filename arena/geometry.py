@@ -15,9 +15,11 @@ bends with its lane instead of sticking out along its front heading). The same i
 Measures, for a pair of footprints:
 
 * gap: the distance between the polygons [m] (0 when they touch or overlap);
-* TTC: the first t in (0, horizon] at which the polygons, moved on at their current velocities
-  (speed along the front heading), overlap; searched on a ``resolution_s`` grid (the 0.1 s
-  step), so it is exact to that resolution for the constant-velocity model that defines TTC.
+* TTC: the first t in (0, horizon] at which the polygons, moved on at their current speeds
+  along their routes (the lanes each will drive, as SUMO's SSM device extrapolates), overlap;
+  searched on a ``resolution_s`` grid (the 0.1 s step). A straight line along the momentary
+  heading would drive a car in a turn along its tangent, into whatever it curves past. A
+  vehicle whose route is unknown is extrapolated straight along its heading.
 
 Every pair is first screened in closed form with bounding circles (centred mid-way between
 front and back, radius half the length plus margin, which contains the polygon): the circle
@@ -43,6 +45,7 @@ N_VERTICES = len(_SHAPE)
 PATH_SPACING_M = 0.25  # a path point is kept each time the front has moved this far
 PATH_POINTS = 64       # ring buffer length: 16 m of path at the spacing above
 LANE_CHANGE_JUMP_M = 1.0  # a step that moves the front this much more than its speed allows
+ROUTE_SCREEN_S = 1.0  # pairs are screened by their fronts along the routes at this interval [s]
 
 
 @njit(cache=True)
@@ -168,14 +171,47 @@ def back_point(slot, x, y, angle_deg, length, points, count, head):
 
 
 @njit(cache=True)
+def _project(px, py, pts, arc, a, b):
+    """Distance [m] of (px, py) from polyline pts[a:b] and the arc length [m] of its nearest point."""
+    best_d, best_s = np.inf, 0.0
+    for k in range(a, b - 1):
+        ex, ey = pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]
+        seg2 = ex * ex + ey * ey
+        t = 0.0 if seg2 <= 1e-12 else min(1.0, max(0.0, ((px - pts[k, 0]) * ex + (py - pts[k, 1]) * ey) / seg2))
+        d = math.hypot(px - pts[k, 0] - t * ex, py - pts[k, 1] - t * ey)
+        if d < best_d:
+            best_d, best_s = d, arc[k] + t * (arc[k + 1] - arc[k])
+    return best_d, best_s
+
+
+@njit(cache=True)
+def _point_at(pts, arc, a, b, s):
+    """The point at arc length ``s`` [m] of polyline pts[a:b], extended straight beyond its ends."""
+    if s <= arc[a]:
+        k = a
+    elif s >= arc[b - 1]:
+        k = b - 2
+    else:
+        k = a
+        while arc[k + 1] < s:
+            k += 1
+    span = arc[k + 1] - arc[k]
+    w = 0.0 if span <= 1e-12 else (s - arc[k]) / span
+    return pts[k, 0] + w * (pts[k + 1, 0] - pts[k, 0]), pts[k, 1] + w * (pts[k + 1, 1] - pts[k, 1])
+
+
+@njit(cache=True)
 def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head, rows,
-              horizon_s, resolution_s, exact_below_m):
+              horizon_s, resolution_s, exact_below_m, route_pts, route_arc, poly_start, poly_end,
+              slot_first, slot_count):
     """Gap [m] and TTC [s] of vehicles ``rows`` (the egos) against every vehicle.
 
     Args:
         x, y: fronts [m]; speed [m/s]; angle_deg [deg, clockwise from north]; length, width [m]:
             per-vehicle arrays of shape (n,).
         slots, points, count, head: each vehicle's path slot and the :class:`PathHistory` arrays.
+        route_pts, route_arc, poly_start, poly_end, slot_first, slot_count: each slot's route, as
+            lane-level polylines (``RoutePaths``); a slot with none is extrapolated straight.
         rows: indices of the examined vehicles, shape (E,).
         horizon_s: TTC search horizon [s]; resolution_s: its time step [s].
         exact_below_m: pairs whose bounding circles are closer than this get an exact gap.
@@ -186,6 +222,9 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
         of its gap, at least ``exact_below_m``) and TTC inf. A vehicle against itself: inf, inf.
         The screening circle is centred on the front with radius length + width / 2, which holds
         the footprint however the vehicle bends; back positions are found only for exact pairs.
+        TTC moves each vehicle along its own route (the lanes it will drive, as SUMO's SSM device
+        does) at its current speed, so a car in a turn follows its curve rather than its tangent;
+        pairs are screened by the distance between their fronts along the routes every 0.5 s.
     """
     n, e_count = len(x), len(rows)
     gap = np.full((e_count, n), np.inf)
@@ -200,6 +239,9 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
         radius[j] = length[j] + 0.5 * width[j]
     pa, pb = np.empty((N_VERTICES, 2)), np.empty((N_VERTICES, 2))
     steps = int(round(horizon_s / resolution_s))
+    # each vehicle's route polyline (nearest lane variant) and arc position, found when needed
+    poly = np.full(n, -2, dtype=np.int64)
+    arc0 = np.zeros(n)
     for e in range(e_count):
         i = rows[e]
         for j in range(n):
@@ -219,6 +261,33 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
                 if disc >= 0.0:
                     t_meet = (-qb - math.sqrt(disc)) / (2.0 * qa)
             clearance = math.sqrt(dpx * dpx + dpy * dpy) - reach
+            if clearance >= exact_below_m and clearance >= (speed[i] + speed[j]) * horizon_s:
+                gap[e, j] = clearance  # too far apart to meet within the horizon on any path
+                continue
+            for v in (i, j):
+                if poly[v] == -2:
+                    poly[v] = -1
+                    best = np.inf
+                    for q in range(slot_first[slots[v]], slot_first[slots[v]] + slot_count[slots[v]]):
+                        d, sv = _project(x[v], y[v], route_pts, route_arc, poly_start[q], poly_end[q])
+                        if d < best:
+                            best, poly[v], arc0[v] = d, q, sv
+            routed = poly[i] >= 0 and poly[j] >= 0
+            if routed and clearance < (speed[i] + speed[j]) * horizon_s:
+                # along the routes the straight-line meeting time is no bound: sample the fronts
+                # every ROUTE_SCREEN_S; between samples each front moves at most speed * step / 2
+                # from the nearer sample, which the margin covers
+                t_meet = np.inf
+                k = 1
+                while k * ROUTE_SCREEN_S <= horizon_s + 1e-9 and t_meet > horizon_s:
+                    tc = k * ROUTE_SCREEN_S
+                    fxi, fyi = _point_at(route_pts, route_arc, poly_start[poly[i]], poly_end[poly[i]], arc0[i] + speed[i] * tc)
+                    fxj, fyj = _point_at(route_pts, route_arc, poly_start[poly[j]], poly_end[poly[j]], arc0[j] + speed[j] * tc)
+                    if math.hypot(fxi - fxj, fyi - fyj) - reach - 0.5 * ROUTE_SCREEN_S * (speed[i] + speed[j]) < 0.0:
+                        t_meet = max(0.0, tc - ROUTE_SCREEN_S)
+                    k += 1
+            elif routed:
+                t_meet = np.inf
             if clearance >= exact_below_m and t_meet > horizon_s:
                 gap[e, j] = clearance
                 continue
@@ -236,8 +305,18 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
             first = max(1, int(math.floor(t_meet / resolution_s)))
             for k in range(first, steps + 1):
                 t = k * resolution_s
-                footprint(x[i], y[i], bx[i], by[i], width[i], vx[i] * t, vy[i] * t, pa)
-                footprint(x[j], y[j], bx[j], by[j], width[j], vx[j] * t, vy[j] * t, pb)
+                if routed:
+                    a_i, b_i = poly_start[poly[i]], poly_end[poly[i]]
+                    a_j, b_j = poly_start[poly[j]], poly_end[poly[j]]
+                    fxi, fyi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t)
+                    rxi, ryi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t - length[i])
+                    fxj, fyj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t)
+                    rxj, ryj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t - length[j])
+                    footprint(fxi, fyi, rxi, ryi, width[i], 0.0, 0.0, pa)
+                    footprint(fxj, fyj, rxj, ryj, width[j], 0.0, 0.0, pb)
+                else:
+                    footprint(x[i], y[i], bx[i], by[i], width[i], vx[i] * t, vy[i] * t, pa)
+                    footprint(x[j], y[j], bx[j], by[j], width[j], vx[j] * t, vy[j] * t, pb)
                 if polygons_overlap(pa, pb):
                     ttc[e, j] = t
                     break
@@ -245,12 +324,29 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
 
 
 class PathHistory:
-    """Each vehicle's recent front path, for its back position (one instance per episode)."""
+    """Each vehicle's recent front path, for its back position, and (optionally) its route, the
+    lane-level polylines it will drive, for TTC (one instance per episode).
 
-    def __init__(self, n_slots: int) -> None:
+    Args:
+        n_slots: vehicles of the episode.
+        routes: per slot, a tuple of candidate polylines (one per lane variant of its movement);
+            None (or an empty tuple for a slot) extrapolates that vehicle straight ahead.
+    """
+
+    def __init__(self, n_slots: int, routes: list[tuple[np.ndarray, ...]] | None = None) -> None:
         self.points = np.zeros((n_slots, PATH_POINTS, 2))
         self.count = np.zeros(n_slots, dtype=np.int64)
         self.head = np.zeros(n_slots, dtype=np.int64)
+        routes = routes if routes is not None else [()] * n_slots
+        polylines = [p for variants in routes for p in variants]
+        self.slot_count = np.array([len(v) for v in routes], dtype=np.int64)
+        self.slot_first = np.concatenate([[0], np.cumsum(self.slot_count)[:-1]]).astype(np.int64)
+        sizes = np.array([len(p) for p in polylines], dtype=np.int64)
+        self.poly_end = np.cumsum(sizes).astype(np.int64)
+        self.poly_start = (self.poly_end - sizes).astype(np.int64)
+        self.route_pts = np.concatenate(polylines) if polylines else np.zeros((1, 2))
+        arcs = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))]) for p in polylines]
+        self.route_arc = np.concatenate(arcs) if arcs else np.zeros(1)
 
     def update(self, slots: np.ndarray, state: np.ndarray, step_s: float) -> None:
         """Record the fronts of ``state`` (n, >=3: x, y, speed) for the vehicles in ``slots``."""
@@ -260,7 +356,9 @@ class PathHistory:
                   rows: np.ndarray, horizon_s: float, resolution_s: float, exact_below_m: float):
         """:func:`closeness` on a state array (n, >=4: x, y, speed, angle)."""
         return closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], length, width, slots,
-                         self.points, self.count, self.head, rows, horizon_s, resolution_s, exact_below_m)
+                         self.points, self.count, self.head, rows, horizon_s, resolution_s, exact_below_m,
+                         self.route_pts, self.route_arc, self.poly_start, self.poly_end, self.slot_first,
+                         self.slot_count)
 
 
 def pair_gap_and_ttc(front_a, angle_a, speed_a, front_b, angle_b, speed_b, *, length=(5.0, 5.0),

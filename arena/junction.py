@@ -50,10 +50,15 @@ class NetGeometry:
                 self.lane_edge[lane.get("id")] = edge.get("id")
         # (from edge, to edge) -> first via lane; internal edge -> next via lane
         self._via: dict[tuple[str, str], str] = {}
+        # (in edge, out edge) -> every (from lane, to lane, via) connecting them
+        self._connections: dict[tuple[str, str], list[tuple[str, str, str]]] = {}
         for c in root.iter("connection"):
             via = c.get("via")
             if via is not None:
                 self._via.setdefault((c.get("from"), c.get("to")), via)
+                if not c.get("from").startswith(":"):
+                    self._connections.setdefault((c.get("from"), c.get("to")), []).append(
+                        (c.get("fromLane"), c.get("toLane"), via))
         segments = []
         for lane_id, shape in self.lane_shapes.items():
             for a, b in zip(shape[:-1], shape[1:]):
@@ -80,6 +85,29 @@ class NetGeometry:
             lane = nxt
             points.append(self.lane_shapes[lane][1:])
         return np.concatenate(points)
+
+    @functools.lru_cache(maxsize=None)
+    def route_paths(self, in_edge: str, out_edge: str) -> tuple[np.ndarray, ...]:
+        """Every lane-level path of a movement: approach lane, the internal lanes, exit lane
+        (one polyline per connecting lane pair), for extrapolating vehicles along their route."""
+        paths = []
+        for from_lane, to_lane, via in self._connections.get((in_edge, out_edge), []):
+            points = [self.lane_shapes[f"{in_edge}_{from_lane}"], self.lane_shapes[via]]
+            lane = via
+            while True:
+                nxt = self._via.get((self.lane_edge[lane], out_edge))
+                if nxt is None:
+                    break
+                lane = nxt
+                points.append(self.lane_shapes[lane])
+            points.append(self.lane_shapes[f"{out_edge}_{to_lane}"])
+            polyline = [points[0]]
+            for part in points[1:]:  # drop the vertex each lane shares with the one before
+                polyline.append(part[1:] if np.allclose(part[0], polyline[-1][-1]) else part)
+            paths.append(np.concatenate(polyline))
+        if not paths:
+            raise ValueError(f"no connection from {in_edge} to {out_edge} in the net")
+        return tuple(paths)
 
     @functools.lru_cache(maxsize=None)
     def conflict_point(self, movement_a: tuple[str, str], movement_b: tuple[str, str]) -> tuple[float, float] | None:
