@@ -309,8 +309,10 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
                     a_i, b_i = poly_start[poly[i]], poly_end[poly[i]]
                     a_j, b_j = poly_start[poly[j]], poly_end[poly[j]]
                     fxi, fyi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t)
-                    rxi, ryi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t - length[i])
                     fxj, fyj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t)
+                    if math.hypot(fxi - fxj, fyi - fyj) > reach:
+                        continue  # fronts farther apart than the footprints reach: no contact now
+                    rxi, ryi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t - length[i])
                     rxj, ryj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t - length[j])
                     footprint(fxi, fyi, rxi, ryi, width[i], 0.0, 0.0, pa)
                     footprint(fxj, fyj, rxj, ryj, width[j], 0.0, 0.0, pb)
