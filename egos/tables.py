@@ -44,8 +44,26 @@ def sigma_tables(records: pd.DataFrame) -> dict[str, tuple[pd.DataFrame, pd.Data
         for (row, column), group in frame.groupby(["row", "column"], sort=True):
             means[(row, column)], halves[(row, column)] = mean_ci95(values(group))
         index = pd.MultiIndex.from_tuples(list(means))
-        out[metric] = (pd.Series(means, index=index).unstack(), pd.Series(halves, index=index).unstack())
+        mean_table = pd.Series(means, index=index).unstack()
+        half_table = pd.Series(halves, index=index).unstack()
+        rows, columns = _row_order(frame, mean_table.index), _column_order(mean_table.columns)
+        out[metric] = (mean_table.loc[rows, columns], half_table.loc[rows, columns])
     return out
+
+
+def _row_order(frame: pd.DataFrame, rows) -> list[str]:
+    """Policies by sigma_train (scripted ones, without one, last), then by name."""
+    train = frame.groupby("row")["sigma_train"].first()
+    return sorted(rows, key=lambda r: (math.isnan(train[r]) if isinstance(train[r], float) else True,
+                                       train[r] if isinstance(train[r], float) and not math.isnan(train[r]) else 0.0, r))
+
+
+def _column_order(columns) -> list[str]:
+    """The honest cell first, then each adversary kind by sigma_test."""
+    def key(column: str):
+        kind, sigma = column.rsplit(" ", 1)
+        return (kind != "honest", kind, float(sigma))
+    return sorted(columns, key=key)
 
 
 def markdown(tables: dict) -> str:
