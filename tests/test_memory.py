@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import psutil
 
-GROWTH_BOUND_MB = 20.0  # measured here: 1.4 MB over 1000 resets
+GROWTH_BOUND_MB = 20.0  # measured here: 1.4 MB over 1000 resets, 2.5 MB with adversary code and routes
 
 
 def test_thousand_resets_keep_memory_flat(make_env):
