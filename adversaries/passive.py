@@ -53,8 +53,7 @@ class PassiveNonEvident(AdversaryBehaviour):
     def on_insert(self, env) -> None:
         bind = getattr(self.attack, "bind", None)
         if bind is not None:  # an attack that needs the junction (where its stop line is)
-            stop_line = float(np.min(np.hypot(*(env.geometry.entries_to_junction() - env.scenario.centre_xy).T)))
-            bind(env.scenario.centre_xy, stop_line)
+            bind(env.scenario.centre_xy, env.geometry.stop_line_distance(env.scenario.centre_xy))
         vehicle = env.sim.sumo.vehicle
         if self.speed_factor is not None:
             vehicle.setSpeedFactor(self.vehicle_id, self.speed_factor)

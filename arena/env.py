@@ -39,7 +39,7 @@ from arena.cam import CAM_FIELDS, CamChannel
 from arena import registry
 from arena.config import AdversaryConfig, ConfigError, EnvConfig
 from arena.geometry import PathHistory
-from arena.junction import movement_edges
+from arena.junction import movement_edges, net_geometry
 from arena.observation import ObservationLayout
 from arena.population import Population, assign_adversaries, ego_ids, sample_population
 from arena.scenario import load_scenario
@@ -309,8 +309,6 @@ class IntersectionEnv(ParallelEnv):
     @property
     def geometry(self):
         """The scenario's net geometry (lanes, movement paths, conflict points)."""
-        from arena.junction import net_geometry
-
         return net_geometry(str(self.scenario.net_file))
 
     def role_of(self, vehicle_id: str) -> str:

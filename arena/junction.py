@@ -68,9 +68,9 @@ class NetGeometry:
         self.entries = np.array([shape[0] for shape in approach])      # where vehicles enter the net
         self.stop_points = np.array([shape[-1] for shape in approach])  # where approach lanes meet the junction
 
-    def entries_to_junction(self) -> np.ndarray:
-        """The ends of the approach lanes (the stop lines), (k, 2) [m]."""
-        return self.stop_points
+    def stop_line_distance(self, centre_xy) -> float:
+        """Distance [m] from the junction centre to the nearest stop line (the approach lanes' ends)."""
+        return float(np.min(np.hypot(*(self.stop_points - np.asarray(centre_xy, dtype=float)).T)))
 
     def junction_path(self, in_edge: str, out_edge: str) -> np.ndarray:
         """The polyline of the internal lanes that lead from ``in_edge`` to ``out_edge``."""

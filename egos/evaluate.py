@@ -24,7 +24,7 @@ from tqdm import tqdm
 import arena
 from arena.records import episode_records, outcome_table, read_records, write_records
 from egos.policies import POLICIES, env_settings, make_policy
-from egos.tables import write_tables
+from egos.tables import cell_of, write_tables
 
 
 def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None,
@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> Path:
          "cells": [{**p, "settings": arena.config_to_dict(arena.make_config(**p["settings"]))} for p in plan]},
         indent=2))
     records = read_records(records_dir)
-    records["cell"] = np.where(records["sigma"] > 0, records["adversary_mix"].str.split(":").str[0], "honest")
+    records["cell"] = cell_of(records)
     table = outcome_table(records, by=["policy", "cell", "sigma"])
     print(f"\nDrive tests on {args.scenario}, {args.episodes} episodes per cell, "
           f"{records['agent'].nunique()} egos per episode (rates with 95 % intervals):\n")

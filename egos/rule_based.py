@@ -83,7 +83,7 @@ class CamTrustingEgo:
         self.geometry = env.geometry
         self.limit = env.max_speed_mps
         # the stop line: where the approach lanes end (the junction's edge), from the centre [m]
-        self.stop_line_m = float(np.min(np.hypot(*(self.geometry.entries_to_junction() - self.centre).T)))
+        self.stop_line_m = self.geometry.stop_line_distance(self.centre)
         self._routes = {(m.from_arm, m.turn): m.route_id for m in self.scenario.movements}
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:

@@ -24,7 +24,8 @@ METRICS = {"mean_dt": ("E(pi) = mean DT", lambda g: g["dt"]),
            "near_miss_rate": ("near-miss rate", lambda g: g["outcome"] == "near_miss")}
 
 
-def _cell(records: pd.DataFrame) -> pd.Series:
+def cell_of(records: pd.DataFrame) -> np.ndarray:
+    """Each record's test cell: its adversary kind, or "honest" at sigma 0."""
     kind = records["adversary_mix"].fillna("").str.split(":").str[0]
     return np.where(records["sigma"] > 0, kind, "honest")
 
@@ -37,7 +38,7 @@ def _row(records: pd.DataFrame) -> pd.Series:
 
 def sigma_tables(records: pd.DataFrame) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
     """Per metric: (means, 95 % half-widths), rows policies, columns "kind sigma_test"."""
-    frame = records.assign(row=_row(records), column=[f"{c} {s:g}" for c, s in zip(_cell(records), records["sigma"])])
+    frame = records.assign(row=_row(records), column=[f"{c} {s:g}" for c, s in zip(cell_of(records), records["sigma"])])
     out = {}
     for metric, (_, values) in METRICS.items():
         means, halves = {}, {}
