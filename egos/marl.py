@@ -61,7 +61,42 @@ class SpacesOnlyVecEnv(VecEnv):
         return [False] * self.num_envs
 
 
-class SharedPPO(PPO):
+def shared_spaces(parallel_env) -> tuple[gymnasium.Space, gymnasium.Space]:
+    """The one observation and action space every agent of ``parallel_env`` shares."""
+    agents = list(parallel_env.possible_agents)
+    observation_space, action_space = parallel_env.observation_space(agents[0]), parallel_env.action_space(agents[0])
+    if any(parallel_env.observation_space(a) != observation_space or parallel_env.action_space(a) != action_space
+           for a in agents):
+        raise ValueError("shared policy: every agent must have the same observation and action space")
+    return observation_space, action_space
+
+
+class EpisodeDriver:
+    """Drives the ParallelEnv's episodes for a shared-policy learner: seeds each reset from its own
+    generator and keeps each ego's return and length for SB3's episode log (``ep_info_buffer``)."""
+
+    def _init_episodes(self, parallel_env, episode_seed: int) -> None:
+        self.parallel_env = parallel_env
+        self._episode_rng = np.random.default_rng(episode_seed)
+        self._observations: dict | None = None
+        self._returns: dict[str, float] = {}
+        self._lengths: dict[str, int] = {}
+
+    def _new_episode(self) -> None:
+        self._observations, _ = self.parallel_env.reset(seed=int(self._episode_rng.integers(0, 2**31 - 1)))
+        self._returns = {a: 0.0 for a in self._observations}
+        self._lengths = {a: 0 for a in self._observations}
+
+    def _count(self, agent: str, reward: float, done: bool, info: dict) -> None:
+        """Add one transition to the agent's episode; log the episode when it is done."""
+        self._returns[agent] += reward
+        self._lengths[agent] += 1
+        if done:
+            self.ep_info_buffer.extend([{"r": self._returns[agent], "l": self._lengths[agent],
+                                         "outcome": info.get("outcome")}])
+
+
+class SharedPPO(EpisodeDriver, PPO):
     """PPO over every ego of ``parallel_env`` with one shared policy (see the module docstring).
 
     Args:
@@ -75,26 +110,16 @@ class SharedPPO(PPO):
     def __init__(self, parallel_env, *, episode_seed: int = 0,
                  on_transition: Callable | None = None, policy: str = "MlpPolicy", **ppo_kwargs) -> None:
         agents = list(parallel_env.possible_agents)
-        observation_space, action_space = parallel_env.observation_space(agents[0]), parallel_env.action_space(agents[0])
-        if any(parallel_env.observation_space(a) != observation_space or parallel_env.action_space(a) != action_space
-               for a in agents):
-            raise ValueError("SharedPPO: every agent must have the same observation and action space")
+        observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(len(agents), observation_space, action_space), **ppo_kwargs)
-        self.parallel_env = parallel_env
+        self._init_episodes(parallel_env, episode_seed)
         self.slots = {agent: k for k, agent in enumerate(agents)}
         self.on_transition = on_transition
-        self._episode_rng = np.random.default_rng(episode_seed)
-        self._observations: dict | None = None
         self._starts: dict[str, bool] = {}
-        self._returns: dict[str, float] = {}
-        self._lengths: dict[str, int] = {}
 
     def _new_episode(self) -> None:
-        seed = int(self._episode_rng.integers(0, 2**31 - 1))
-        self._observations, _ = self.parallel_env.reset(seed=seed)
+        super()._new_episode()
         self._starts = {a: True for a in self._observations}
-        self._returns = {a: 0.0 for a in self._observations}
-        self._lengths = {a: 0 for a in self._observations}
 
     def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         self.policy.set_training_mode(False)
@@ -118,8 +143,7 @@ class SharedPPO(PPO):
                 k = self.slots[agent]
                 done = bool(terminations[agent] or truncations[agent])
                 reward = float(rewards[agent])
-                self._returns[agent] += reward
-                self._lengths[agent] += 1
+                self._count(agent, reward, done, infos[agent])
                 learn_reward = reward
                 if truncations[agent] and not terminations[agent]:  # a time limit: bootstrap (SB3 #633)
                     with th.no_grad():
@@ -133,9 +157,6 @@ class SharedPPO(PPO):
                     if len(columns[k]) == n_rollout_steps:
                         tails[k] = (new_obs[agent], done)
                 self._starts[agent] = False
-                if done:
-                    self.ep_info_buffer.extend([{"r": self._returns[agent], "l": self._lengths[agent],
-                                                 "outcome": infos[agent].get("outcome")}])
             self._observations = new_obs
             self.num_timesteps += recorded
             callback.update_locals(locals())
@@ -161,7 +182,7 @@ class SharedPPO(PPO):
         return True
 
 
-class SharedDQN(DQN):
+class SharedDQN(EpisodeDriver, DQN):
     """DQN over every ego of ``parallel_env`` with one shared Q-network.
 
     Off-policy learning needs no columns: every live ego acts (epsilon-greedy, each ego its own
@@ -172,20 +193,10 @@ class SharedDQN(DQN):
     """
 
     def __init__(self, parallel_env, *, episode_seed: int = 0, policy: str = "MlpPolicy", **dqn_kwargs) -> None:
-        agents = list(parallel_env.possible_agents)
-        observation_space, action_space = parallel_env.observation_space(agents[0]), parallel_env.action_space(agents[0])
+        observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(1, observation_space, action_space), **dqn_kwargs)
-        self.parallel_env = parallel_env
-        self._episode_rng = np.random.default_rng(episode_seed)
+        self._init_episodes(parallel_env, episode_seed)
         self._explore_rng = np.random.default_rng(episode_seed + 1)
-        self._observations: dict | None = None
-        self._returns: dict[str, float] = {}
-        self._lengths: dict[str, int] = {}
-
-    def _new_episode(self) -> None:
-        self._observations, _ = self.parallel_env.reset(seed=int(self._episode_rng.integers(0, 2**31 - 1)))
-        self._returns = {a: 0.0 for a in self._observations}
-        self._lengths = {a: 0 for a in self._observations}
 
     def collect_rollouts(self, env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,
                          log_interval=None):
@@ -212,12 +223,8 @@ class SharedDQN(DQN):
                 replay_buffer.add(batch[i][None], new_obs[agent][None], np.array([[actions[i]]]),
                                   np.array([rewards[agent]], dtype=np.float32), np.array([done]),
                                   [{"TimeLimit.truncated": timeout}])
-                self._returns[agent] += float(rewards[agent])
-                self._lengths[agent] += 1
-                if done:
-                    episodes += 1
-                    self.ep_info_buffer.extend([{"r": self._returns[agent], "l": self._lengths[agent],
-                                                 "outcome": infos[agent].get("outcome")}])
+                self._count(agent, float(rewards[agent]), done, infos[agent])
+                episodes += done
                 self.num_timesteps += 1
                 collected += 1
                 self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
