@@ -207,8 +207,11 @@ class Stale(Attack):
 
     @dataclasses.dataclass(frozen=True)
     class Params:
-        delay_s: float = 2.0
-        ramp_s: float = 10.0
+        delay_s: float = 5.0
+        """Long enough to move a car that truly arrives with the receiver out of a trusting
+        ego's 2 s conflict margin."""
+        ramp_s: float = 15.0
+        """The shortest plausible ramp for 5 s (see is_plausible)."""
 
         def __post_init__(self):
             if self.delay_s <= 0:

@@ -193,6 +193,9 @@ class EnvConfig:
     """Top speed an ego can ask for [m/s]; None means the scenario's speed limit."""
     max_episode_s: float = 60.0
     """Truncation: simulated time from the egos' insertion [s]."""
+    ego_arms: tuple[str, ...] | None = None
+    """Approach arms the egos start on (each ego a different one, drawn from these), e.g.
+    ("N", "S") for the minor road of cross_priority; None: any arm of the scenario."""
     warmup_s: float = 8.0
     """Honest traffic runs this long before the egos are inserted [s], so they meet a live road."""
     zone_radius_m: float | None = None
@@ -229,6 +232,8 @@ class EnvConfig:
                  f"must be positive or None, got {self.max_speed_mps}")
         _require(self.max_episode_s > self.decision_interval_s, "max_episode_s",
                  f"must exceed decision_interval_s, got {self.max_episode_s}")
+        _require(self.ego_arms is None or (len(set(self.ego_arms)) == len(self.ego_arms) >= self.n_egos),
+                 "ego_arms", f"must be None or at least n_egos ({self.n_egos}) distinct arms, got {self.ego_arms}")
         _require(self.warmup_s >= 0 and _is_whole_steps(self.warmup_s), "warmup_s",
                  f"must be >= 0 and a multiple of 0.1 s, got {self.warmup_s}")
         _require(self.zone_radius_m is None or self.zone_radius_m > 0, "zone_radius_m",

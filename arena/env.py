@@ -88,6 +88,9 @@ class IntersectionEnv(ParallelEnv):
         self.scenario = load_scenario(config.scenario)
         lo, hi = config.honest_vehicles or self.scenario.demand.vehicles_per_episode
         self.honest_range = (lo, hi)
+        if config.ego_arms is not None and not set(config.ego_arms) <= set(self.scenario.arms):
+            raise ConfigError(f"ego_arms: {sorted(set(config.ego_arms) - set(self.scenario.arms))} are not arms of "
+                              f"scenario {self.scenario.name!r} (its arms: {list(self.scenario.arms)})")
         self.depart_window_s = (self.scenario.demand.depart_window_s if config.depart_window_s is None
                                 else config.depart_window_s)
         if "suspicion" in config.observation.extra_fields and config.misbehaviour.defence != "suspicion":
@@ -156,7 +159,7 @@ class IntersectionEnv(ParallelEnv):
             population = sample_population(
                 self.scenario, rng, n_egos=self.config.n_egos, ego_depart_s=self.config.warmup_s,
                 honest_range=self.honest_range, depart_window_s=self.depart_window_s,
-                ego_speed_mps=self.max_speed_mps,
+                ego_speed_mps=self.max_speed_mps, ego_arm_choices=self.config.ego_arms,
             )
             population = assign_adversaries(population, rng, sigma=self.config.sigma,
                                             mix=dict(self.config.adversaries.mix), attack_mixes=self._attack_mixes)

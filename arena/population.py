@@ -89,13 +89,16 @@ def sample_population(
     honest_range: tuple[int, int],
     depart_window_s: float,
     ego_speed_mps: float,
+    ego_arm_choices: tuple[str, ...] | None = None,
 ) -> Population:
-    """Draw one episode's population (see the module docstring)."""
-    arms = list(rng.choice(len(scenario.arms), size=n_egos, replace=False))
+    """Draw one episode's population (see the module docstring); the egos start on distinct arms
+    drawn from ``ego_arm_choices`` (default: every arm of the scenario)."""
+    choices = tuple(scenario.arms) if ego_arm_choices is None else tuple(ego_arm_choices)
+    arms = list(rng.choice(len(choices), size=n_egos, replace=False))
     vehicles: list[VehicleSpec] = []
     ego_arms = set()
     for name, arm_index in zip(ego_ids(n_egos), arms):
-        arm = scenario.arms[int(arm_index)]
+        arm = choices[int(arm_index)]
         ego_arms.add(arm)
         options = scenario.movements_from(arm)
         movement = options[int(rng.integers(len(options)))]

@@ -1,7 +1,7 @@
 """Drive tests of an ego policy against adversaries at given sigma values.
 
     python -m egos.evaluate --policy cam_trusting|keep_speed|random|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
-        --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--out runs]
+        --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--ego-arms N,S] [--out runs]
 
 Every policy drives every cell (adversary kind, sigma_test) on the same seeds (seed .. seed +
 episodes - 1), so all comparisons are paired; sigma = 0 is one honest cell. Prints per policy
@@ -61,17 +61,20 @@ def sigma_train_of(policy_name: str) -> float:
 
 def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: list[int], *,
              scenario: str = arena.DEFAULT_SCENARIO, records_dir: str | Path, run: str,
-             named_parts: bool = False) -> list[dict]:
+             named_parts: bool = False, ego_arms: tuple[str, ...] | None = None) -> list[dict]:
     """Drive every policy through every (kind, sigma) cell on ``seeds``; append the records.
 
     With ``named_parts`` each cell's records go to a part named after the cell, so driving a
     cell again (a resumed sweep) replaces its records instead of adding a second copy.
+    ``ego_arms`` restricts the arms the egos start on (e.g. the minor road), as EnvConfig.ego_arms.
     """
     plan = []
     for name in policies:
         needs = env_settings(name)  # checks the policy name or checkpoint
         for kind, sigma in cells(sigmas, kinds):
             settings = {"scenario": scenario, **needs, "sigma": sigma}
+            if ego_arms is not None:
+                settings["ego_arms"] = tuple(ego_arms)
             if kind != "honest":
                 settings["adversaries"] = {"mix": {kind: 1.0}}
             arena.make_config(**settings)  # validates sigma, names and keys before any driving
@@ -111,6 +114,8 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--episodes", type=int, default=50, help="episodes per cell")
     parser.add_argument("--seed", type=int, default=0, help="first seed; the same seeds for every policy and cell")
     parser.add_argument("--scenario", default=arena.DEFAULT_SCENARIO, choices=arena.available_scenarios())
+    parser.add_argument("--ego-arms", default=None,
+                        help="comma-separated arms the egos start on, e.g. N,S (cross_priority's minor road); default any")
     parser.add_argument("--out", default="runs")
     args = parser.parse_args(argv)
     try:
@@ -127,7 +132,9 @@ def main(argv: list[str] | None = None) -> Path:
     seeds = [args.seed + i for i in range(args.episodes)]
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
-        plan = evaluate(policies, sigmas, kinds, seeds, scenario=args.scenario, records_dir=records_dir, run=run)
+        ego_arms = None if args.ego_arms is None else tuple(a.strip() for a in args.ego_arms.split(",") if a.strip())
+        plan = evaluate(policies, sigmas, kinds, seeds, scenario=args.scenario, records_dir=records_dir, run=run,
+                        ego_arms=ego_arms)
     except ValueError as exc:  # a bad policy, sigma, kind or key: one clear message
         parser.error(str(exc))
     (run_dir / "config.json").write_text(json.dumps(

@@ -105,7 +105,7 @@ def _crossing(ego_route, other_route, offset, other):
 def test_a_plausible_lie_makes_the_trusting_ego_crash_where_honesty_would_not(make_env):
     """Staged: the CAM-trusting ego on the minor road, one car on the major road, 33 departure
     offsets. Against an honest car it never crashes; against the same car as a passive adversary
-    whose claims lag 2 s behind (stale), it does."""
+    whose claims lag behind (stale, 5 s), it does."""
     env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
     ego = CamTrustingEgo(env)
     outcomes = {"honest": [], "stale": []}
@@ -135,6 +135,31 @@ def test_trusting_ego_crashes_more_against_active_adversaries(make_env):
         env.close()
         collisions[name] = count
     assert collisions["active"] >= collisions["honest"] + 8, collisions
+
+
+def test_trusting_ego_crashes_more_against_passive_adversaries_where_it_must_yield(make_env):
+    """A passive adversary keeps the right of way and gives way where it must, so it can only
+    harm an ego that has to yield to it: the egos start on the minor road (N, S) of the default
+    scenario. 300 seeded episodes (600 drives) each, the same seeds: measured here 40 honest-traffic
+    collisions against 61 with passive-non-evident adversaries at sigma 0.3 (their default lies:
+    a 5 s stale lag or a fake blinker); 34 drives crashed only with adversaries, 13 only with
+    honest traffic (exact binomial p = 0.003). The test asks for 10 more collisions and at least
+    twice as many adversary-only crashes as honest-only ones."""
+    collisions = {}
+    for name, settings in {"honest": {}, "passive": {"sigma": 0.3, "adversaries": {"mix": {"passive_non_evident": 1.0}}}}.items():
+        env = make_env(observation=REQUIRED_OBSERVATION, ego_arms=("N", "S"), **settings)
+        ego = CamTrustingEgo(env)
+        crashed = set()
+        for seed in range(300):
+            observations, _ = env.reset(seed=seed)
+            while env.agents:
+                observations, _, terminations, _, infos = env.step(ego.act(observations))
+                crashed |= {(seed, a) for a in infos if terminations[a] and infos[a]["outcome"] == "collision"}
+        env.close()
+        collisions[name] = crashed
+    honest, passive = collisions["honest"], collisions["passive"]
+    assert len(passive) >= len(honest) + 10, (len(honest), len(passive))
+    assert len(passive - honest) >= 2 * len(honest - passive), (len(passive - honest), len(honest - passive))
 
 
 def test_drop_defence_withholds_flagged_claims(make_env):

@@ -68,6 +68,8 @@ def test_unknown_scenario_lists_known_ones():
     ({"near_miss": {"min_score": 1.0}}, "near_miss.min_score"),
     ({"backend": "sumo"}, "backend"),
     ({"gui": True}, "gui"),
+    ({"ego_arms": ["N"]}, "ego_arms"),
+    ({"ego_arms": ["N", "N"]}, "ego_arms"),
 ])
 def test_out_of_range_values_name_their_field(settings, field):
     with pytest.raises(ConfigError, match=f"^{field}: "):
@@ -77,6 +79,11 @@ def test_out_of_range_values_name_their_field(settings, field):
 def test_zone_larger_than_the_approach():
     with pytest.raises(ConfigError, match="zone_radius_m: 250.0 m leaves no approach"):
         arena.parallel_env(zone_radius_m=250.0)
+
+
+def test_ego_arms_must_be_arms_of_the_scenario():
+    with pytest.raises(ConfigError, match=r"ego_arms: \['Q'\] are not arms of scenario 'cross_priority'"):
+        arena.parallel_env(ego_arms=["N", "Q"])
 
 
 def test_bad_render_mode():

@@ -51,3 +51,12 @@ def test_every_scenario_runs_episodes(name, make_env):
         env.reset(seed=seed)
         while env.agents:
             env.step({a: 1 for a in env.agents})
+
+
+def test_egos_start_only_on_the_chosen_arms(make_env):
+    env = make_env(ego_arms=("N", "S"))
+    starts = set()
+    for seed in range(8):
+        env.reset(seed=seed)
+        starts |= {v.route_id.split("_")[0] for v in env.population.egos}
+    assert starts == {"N", "S"}
