@@ -142,6 +142,41 @@ class AdversaryConfig:
                      f"adversaries.attacks.{kind}", "needs attack weights >= 0, not all 0 (or {} for no attack)")
 
 
+@dataclasses.dataclass(frozen=True)
+class AttackerConfig:
+    """Learned attackers: adversary vehicles driven by actions, agents ``attacker_0 ...`` of the env
+    with the role "attacker" (the league's active-evident players; ``arena.attackers``).
+
+    They come in addition to the adversaries that sigma draws: sigma counts scripted adversaries.
+    """
+
+    count: int = 0
+    """Attacker agents per episode, each on an approach arm no ego uses (n_egos + count <= arms)."""
+    speed_factor: float = 1.3
+    """Its top speed as a multiple of the speed limit (it may speed: it is evident)."""
+    choose_signal: bool = True
+    """Actions also choose the blinker it shows (none, right, left): Discrete(9) = 3 blinkers x 3
+    speed actions (``action // 3`` the blinker, ``action % 3`` the speed action); False: Discrete(3)."""
+    attacks: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    """CAM attack -> weight, one drawn per attacker and episode (parameters from
+    ``adversaries.attack_params``); empty: the "active_evident" kind's default attacks."""
+    hit_reward: float = 100.0
+    """Reward for a collision with an ego (SUMO's collision report)."""
+    other_collision_reward: float = -10.0
+    """Reward for a collision with any other vehicle (it ends the attack, a wasted one)."""
+    step_reward: float = -0.1
+    """Reward for every decision step, a small cost of time."""
+    approach_reward_per_m: float = 0.05
+    """Shaping: reward per metre the true distance to the nearest driving ego shrinks over a step
+    (negative when it grows), counted only while the nearest ego stays the same one."""
+
+    def __post_init__(self) -> None:
+        _require(0 <= self.count <= 3, "attackers.count", f"must be 0 to 3, got {self.count}")
+        _require(self.speed_factor > 0, "attackers.speed_factor", f"must be positive, got {self.speed_factor}")
+        _require(all(w >= 0 for w in self.attacks.values()) and (not self.attacks or sum(self.attacks.values()) > 0),
+                 "attackers.attacks", "needs weights >= 0, not all 0")
+
+
 MISBEHAVIOUR_DEFENCES = ("off", "drop", "suspicion")
 
 
@@ -216,6 +251,7 @@ class EnvConfig:
     record_cams: bool = True
     """Keep every transmitted CAM, true and claimed, for analysis (``env.cam_log()``)."""
     adversaries: AdversaryConfig = AdversaryConfig()
+    attackers: AttackerConfig = AttackerConfig()
     misbehaviour: MisbehaviourConfig = MisbehaviourConfig()
     channel: ChannelConfig = ChannelConfig()
     observation: ObservationConfig = ObservationConfig()
@@ -232,6 +268,8 @@ class EnvConfig:
                  f"must be positive or None, got {self.max_speed_mps}")
         _require(self.max_episode_s > self.decision_interval_s, "max_episode_s",
                  f"must exceed decision_interval_s, got {self.max_episode_s}")
+        _require(self.n_egos + self.attackers.count <= 4, "attackers.count",
+                 f"n_egos + attackers.count must be at most 4 (one agent per arm), got {self.n_egos} + {self.attackers.count}")
         _require(self.ego_arms is None or (len(set(self.ego_arms)) == len(self.ego_arms) >= self.n_egos),
                  "ego_arms", f"must be None or at least n_egos ({self.n_egos}) distinct arms, got {self.ego_arms}")
         _require(self.warmup_s >= 0 and _is_whole_steps(self.warmup_s), "warmup_s",

@@ -7,8 +7,10 @@ Design (PettingZoo's pattern: a plain simulation behind a thin env):
   steps). Every SUMO step is inspected (:meth:`IntersectionEnv._advance`): collisions from
   ``simulation.getCollisions()``, zone exits, ground-truth gap and TTC, and the CAM channel, so
   nothing that happens between two decisions is missed.
-* Agents are ``ego_0 ... ego_{K-1}``, each with a role (``env.roles``); only "ego" exists now,
-  and a later role (an attacker) adds agents without changing the API.
+* Agents are ``ego_0 ... ego_{K-1}`` (role "ego") and, with ``config.attackers.count``, learned
+  attackers ``attacker_0 ...`` (role "attacker", ``arena.attackers``): adversary vehicles driven
+  by actions, whose observation, reward and outcome are their own. ``env.roles`` names each
+  agent's role; the egos cannot tell an attacker from another vehicle.
 * sigma turns non-agent vehicles into adversaries (``arena.population.assign_adversaries``);
   their behaviour and CAM attacks come by name from ``arena.registry`` (installed packages
   declare them), are driven on entering the road and at every decision instant, and lie through
@@ -37,11 +39,13 @@ from pettingzoo import ParallelEnv
 
 from arena.cam import CAM_FIELDS, CamChannel
 from arena import registry
+from arena.attackers import AttackerTrack, final_info as attacker_final_info, nearest_ego, speed_and_signal
+from arena.attackers import step_reward as attacker_step_reward
 from arena.config import AdversaryConfig, ConfigError, EnvConfig
 from arena.geometry import PathHistory
 from arena.junction import movement_edges, net_geometry
 from arena.observation import ObservationLayout
-from arena.population import Population, assign_adversaries, ego_ids, sample_population
+from arena.population import Population, assign_adversaries, attacker_ids, ego_ids, sample_population
 from arena.scenario import load_scenario
 from arena.scoring import drive_test_score
 from arena.sumo import STEP_LENGTH_S, SumoSimulation
@@ -111,18 +115,36 @@ class IntersectionEnv(ParallelEnv):
         self.steps_per_action = int(round(config.decision_interval_s / STEP_LENGTH_S))
         self.max_episode_steps = int(round(config.max_episode_s / STEP_LENGTH_S))
 
-        self.possible_agents = ego_ids(config.n_egos)
-        self.roles = {agent: "ego" for agent in self.possible_agents}
+        n_attackers = config.attackers.count
+        free_arms = len(self.scenario.arms) - config.n_egos
+        if n_attackers > free_arms:
+            raise ConfigError(f"attackers.count: {n_attackers} attackers need arms free of egos; scenario "
+                              f"{self.scenario.name!r} has {len(self.scenario.arms)} arms and {config.n_egos} egos")
+        self._attacker_attacks = {}
+        if n_attackers:
+            self._attacker_attacks = dict(config.attackers.attacks) or dict(registry.default_attacks("active_evident"))
+            unknown = sorted(set(self._attacker_attacks) - set(registry.attack_names()))
+            if unknown:
+                raise ConfigError(f"attackers.attacks: unknown CAM attack {unknown[0]!r}; known: {registry.attack_names()}")
+        self.possible_agents = ego_ids(config.n_egos) + attacker_ids(n_attackers)
+        self.roles = {agent: ("attacker" if agent.startswith("attacker_") else "ego") for agent in self.possible_agents}
         self.agents: list[str] = []
-        self.layout = ObservationLayout(
-            config.observation, n_egos=config.n_egos, speed_scale_mps=self.scenario.speed_limit_mps,
-            position_scale_m=config.observation.position_scale_m or self.scenario.approach_length_m,
-            centre_xy=self.scenario.centre_xy,
-        )
+        scales = dict(speed_scale_mps=self.scenario.speed_limit_mps,
+                      position_scale_m=config.observation.position_scale_m or self.scenario.approach_length_m,
+                      centre_xy=self.scenario.centre_xy)
+        self.layout = ObservationLayout(config.observation, n_egos=config.n_egos, **scales)
+        # an attacker sees every ego in the agent slots (n_egos + 1 makes n_egos "other" slots)
+        attacker_observation = dataclasses.replace(config.observation, max_other_egos=config.n_egos)
+        self.layouts = {"ego": self.layout,
+                        "attacker": ObservationLayout(attacker_observation, n_egos=config.n_egos + 1, **scales)}
+        self.attacker_top_speed_mps = self.scenario.speed_limit_mps * config.attackers.speed_factor
         self.observation_spaces = {
-            a: gymnasium.spaces.Box(-np.inf, np.inf, (self.layout.size,), np.float32) for a in self.possible_agents
+            a: gymnasium.spaces.Box(-np.inf, np.inf, (self.layouts[self.roles[a]].size,), np.float32)
+            for a in self.possible_agents
         }
-        self.action_spaces = {a: gymnasium.spaces.Discrete(3) for a in self.possible_agents}
+        attacker_actions = 9 if config.attackers.choose_signal else 3
+        self.action_spaces = {a: gymnasium.spaces.Discrete(3 if self.roles[a] == "ego" else attacker_actions)
+                              for a in self.possible_agents}
 
         self.sim = SumoSimulation(self.scenario.net_file, [self.scenario.route_file],
                                   backend=config.backend, gui=config.gui)
@@ -160,11 +182,12 @@ class IntersectionEnv(ParallelEnv):
                 self.scenario, rng, n_egos=self.config.n_egos, ego_depart_s=self.config.warmup_s,
                 honest_range=self.honest_range, depart_window_s=self.depart_window_s,
                 ego_speed_mps=self.max_speed_mps, ego_arm_choices=self.config.ego_arms,
+                n_attackers=self.config.attackers.count, attacker_attacks=self._attacker_attacks,
             )
             population = assign_adversaries(population, rng, sigma=self.config.sigma,
                                             mix=dict(self.config.adversaries.mix), attack_mixes=self._attack_mixes)
-        if sorted(v.vehicle_id for v in population.egos) != sorted(self.possible_agents):
-            raise ConfigError(f"population: its egos must be exactly {self.possible_agents}")
+        if sorted(v.vehicle_id for v in population.agents) != sorted(self.possible_agents):
+            raise ConfigError(f"population: its egos and attackers must be exactly {self.possible_agents}")
         self.population = population
         self.sumo_seed = sumo_seed
         self.sim.restart(sumo_seed)
@@ -178,6 +201,12 @@ class IntersectionEnv(ParallelEnv):
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
         for vehicle_id, behaviour in self._adversaries.items():
             self.channel.set_hook(vehicle_id, behaviour.attack)
+        params = self.config.adversaries.attack_params
+        for spec in population.attackers:
+            if spec.attack is not None:
+                own_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
+                self.channel.set_hook(spec.vehicle_id,
+                                      registry.make_attack(spec.attack, params.get(spec.attack, {}), own_rng))
         defence = self.config.misbehaviour.defence
         if defence != "off":
             from arena.misbehaviour import MisbehaviourDetector
@@ -187,11 +216,14 @@ class IntersectionEnv(ParallelEnv):
                                      len(population.vehicles)),
                 drop_flagged=defence == "drop")
         self._adversaries_waiting = set(self._adversaries)
-        self._is_agent_slot = np.array([v.vehicle_id in self.roles for v in population.vehicles])
+        # the agent slots of an observation hold egos only (an attacker passes for a vehicle)
+        self._is_agent_slot = np.array([v.role == "ego" for v in population.vehicles])
         self._no_suspicion = np.zeros(len(population.vehicles))
         for agent in self.possible_agents:  # an agent hears CAMs from the step it is on the road
             self.channel.add_receiver(agent)
         self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id) for v in population.egos}
+        self._attackers = {v.vehicle_id: AttackerTrack(v.vehicle_id, v.route_id, v.attack)
+                           for v in population.attackers}
         self._collisions: list[dict] = []
         self._seen_pairs: set[frozenset] = set()
         self._step_index = 0
@@ -202,22 +234,29 @@ class IntersectionEnv(ParallelEnv):
         self._ego_rows: list[tuple[EgoTrack, int]] = []
         self._previous: tuple = ((), np.zeros((0, 6)))
 
-        ego_depart = max(v.depart_s for v in population.egos)
+        ego_depart = max(v.depart_s for v in population.agents)
         deadline = int(round((ego_depart + MAX_INSERTION_WAIT_S) / STEP_LENGTH_S))
-        while any(t.inserted_at_s is None for t in self._tracks.values()):
+        agent_tracks = {**self._tracks, **self._attackers}
+        while any(t.inserted_at_s is None for t in agent_tracks.values()):
             if self._step_index >= deadline:
-                missing = [a for a, t in self._tracks.items() if t.inserted_at_s is None]
+                missing = [a for a, t in agent_tracks.items() if t.inserted_at_s is None]
                 self.sim.close()
                 raise RuntimeError(f"SUMO could not insert {missing} within {MAX_INSERTION_WAIT_S} s of departure")
             self._advance()
         self._start_step = self._step_index
         self.agents = list(self.possible_agents)
+        driving = [(t.agent, t.last_row) for t in self._tracks.values() if t.active]
+        for track in self._attackers.values():  # where its approach shaping starts from
+            track.nearest = nearest_ego(track.last_row, driving)
         observations = {a: self._observe(a, new_episode=True) for a in self.agents}
         return observations, {a: {"role": self.roles[a]} for a in self.agents}
 
     def step(self, actions: dict[str, int]):
         sumo = self.sim.sumo
         for agent in self.agents:
+            if agent in self._attackers:
+                self._attacker_acts(agent, int(actions[agent]))
+                continue
             track = self._tracks[agent]
             if not track.active:
                 continue
@@ -231,13 +270,18 @@ class IntersectionEnv(ParallelEnv):
             sumo.vehicle.setSpeed(agent, target)
         for _ in range(self.steps_per_action):
             self._advance()
-            if not any(self._tracks[a].active for a in self.agents):
+            if not any(self._track(a).active for a in self.agents):
                 break
         truncate = self._step_index - self._start_step >= self.max_episode_steps
         now = self._now()
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         reward_cfg = self.config.reward
+        egos_driving = any(t.active for t in self._tracks.values())
         for agent in self.agents:
+            if agent in self._attackers:
+                self._attacker_result(agent, truncate, egos_driving, now, observations, rewards, terminations,
+                                      truncations, infos)
+                continue
             track = self._tracks[agent]
             if track.outcome is None and truncate:
                 track.outcome, track.finished_at_s = "timeout", now
@@ -343,6 +387,8 @@ class IntersectionEnv(ParallelEnv):
         for spec in population.vehicles:
             if spec.role == "adversary":
                 vtype = self._adversaries[spec.vehicle_id].vtype
+            elif spec.role == "attacker":
+                vtype = "adversary"
             else:
                 vtype = "ego" if spec.role == "ego" else "honest"
             if vtype not in sizes:
@@ -381,6 +427,8 @@ class IntersectionEnv(ParallelEnv):
             self._on_collisions(collisions, now)
         self.channel.step(self._step_index, now, ids, self._slots, state)
         self._watch_egos(ids, state, now)
+        if self._attackers:
+            self._watch_attackers(ids, state, now)
         if self._adversaries:
             self._drive_adversaries(ids)
         for listener in self._step_listeners:
@@ -403,6 +451,10 @@ class IntersectionEnv(ParallelEnv):
                 if track is not None and track.active:
                     track.outcome, track.finished_at_s = "collision", now
                     track.partner, track.partner_kind = other, self.role_of(other)
+                attacker = self._attackers.get(me)
+                if attacker is not None and attacker.active:
+                    attacker.outcome = "hit_ego" if self.role_of(other) == "ego" else "collision"
+                    attacker.finished_at_s, attacker.partner = now, other
 
     def _drive_adversaries(self, ids) -> None:
         """Adversaries act on entering the road and at every decision instant."""
@@ -449,6 +501,60 @@ class IntersectionEnv(ParallelEnv):
         if active_rows and len(ids) > 1:
             self._update_closeness(active_rows, ids, state)
 
+    def _watch_attackers(self, ids, state: np.ndarray, now: float) -> None:
+        """Insertion, zone entry and exit, and closest approach to an ego of every attacker."""
+        sumo = self.sim.sumo
+        cx, cy = self.scenario.centre_xy
+        egos = [(t.agent, t.last_row) for t in self._tracks.values() if t.active and t.agent in ids]
+        for agent, track in self._attackers.items():
+            if agent not in ids:
+                continue
+            track.last_row = row = state[ids.index(agent)]
+            if track.inserted_at_s is None:
+                track.inserted_at_s = now
+                sumo.vehicle.setSpeedMode(agent, EGO_SPEED_MODE)
+                sumo.vehicle.setSpeedFactor(agent, self.config.attackers.speed_factor)
+                sumo.vehicle.setMaxSpeed(agent, self.attacker_top_speed_mps)
+                sumo.vehicle.setSpeed(agent, float(row[2]))
+            if track.outcome is not None:
+                continue
+            nearest = nearest_ego(row, egos)
+            if nearest is not None:
+                track.min_distance = min(track.min_distance, nearest[1])
+            if math.hypot(row[0] - cx, row[1] - cy) < self.zone_radius_m:
+                track.entered_zone = True
+            elif track.entered_zone:
+                track.outcome, track.finished_at_s = "missed", now
+
+    def _attacker_acts(self, agent: str, action: int) -> None:
+        track = self._attackers[agent]
+        speed_action, signals = speed_and_signal(action, self.config.attackers.choose_signal)
+        if not track.active:
+            return
+        vehicle = self.sim.sumo.vehicle
+        speed = float(track.last_row[2])
+        vehicle.setSpeed(agent, min(max(speed + ACTION_SPEED_SIGN[speed_action] * self.config.delta_v_mps, 0.0),
+                                    self.attacker_top_speed_mps))
+        if signals is not None:
+            vehicle.setSignals(agent, signals)
+
+    def _attacker_result(self, agent, truncate, egos_driving, now, observations, rewards, terminations,
+                         truncations, infos) -> None:
+        """An attacker's observation, reward and done for the step that just ended."""
+        track = self._attackers[agent]
+        if track.outcome is None and not egos_driving:
+            track.outcome, track.finished_at_s = "missed", now  # nothing left to attack
+        if track.outcome is None and truncate:
+            track.outcome, track.finished_at_s = "timeout", now
+        egos = [(t.agent, t.last_row) for t in self._tracks.values() if t.active]
+        nearest = nearest_ego(track.last_row, egos) if track.last_row is not None else None
+        observations[agent] = self._observe(agent)
+        rewards[agent] = attacker_step_reward(track, nearest, self.config.attackers)
+        track.nearest = nearest
+        terminations[agent] = track.outcome in ("hit_ego", "collision", "missed")
+        truncations[agent] = track.outcome == "timeout"
+        infos[agent] = attacker_final_info(track) if track.outcome is not None else {"role": "attacker"}
+
     def _update_closeness(self, active_rows, ids, state: np.ndarray) -> None:
         """Ground-truth minimum gap and TTC of each active ego against every other vehicle.
 
@@ -471,8 +577,11 @@ class IntersectionEnv(ParallelEnv):
                 minima[0] = min(minima[0], ttcs[e][o])
                 minima[1] = min(minima[1], gaps[e][o])
 
+    def _track(self, agent: str):
+        return self._tracks.get(agent) or self._attackers[agent]
+
     def _observe(self, agent: str, new_episode: bool = False) -> np.ndarray:
-        track = self._tracks[agent]
+        track = self._track(agent)
         own = np.empty(len(CAM_FIELDS))
         own[0] = self._now()
         own[1:] = track.last_row
@@ -480,7 +589,7 @@ class IntersectionEnv(ParallelEnv):
         fresh_after = self._now() - self.config.channel.timeout_s - 1e-9
         detector = self.channel.detector
         suspicion = detector.suspicion() if detector is not None else self._no_suspicion
-        frame = self.layout.frame(own, table, fresh_after, own_slot, self._is_agent_slot, suspicion)
+        frame = self.layouts[self.roles[agent]].frame(own, table, fresh_after, own_slot, self._is_agent_slot, suspicion)
         k = self.config.observation.frame_stack
         if k == 1:
             return frame
@@ -520,7 +629,7 @@ class IntersectionEnv(ParallelEnv):
         """An agent is done: drop it from the agent list; a crossed ego drives on as SUMO's driver."""
         self.agents.remove(agent)
         self.channel.remove_receiver(agent)
-        track = self._tracks[agent]
-        if track.outcome in ("crossed", "timeout") and agent in self._ids:
+        track = self._track(agent)
+        if track.outcome in ("crossed", "timeout", "missed") and agent in self._ids:
             self.sim.sumo.vehicle.setSpeedMode(agent, SUMO_DEFAULT_SPEED_MODE)
             self.sim.sumo.vehicle.setSpeed(agent, -1)

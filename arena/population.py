@@ -20,7 +20,7 @@ import numpy as np
 
 from arena.scenario import Scenario
 
-ROLES = ("ego", "honest", "adversary")
+ROLES = ("ego", "honest", "adversary", "attacker")
 EGO_INSERTION_CLEARANCE_S = 3.0
 
 
@@ -29,7 +29,8 @@ class VehicleSpec:
     """One vehicle of an episode.
 
     vehicle_id: SUMO id (for an ego, its agent name).
-    role: "ego", "honest" or "adversary".
+    role: "ego", "honest", "adversary" (scripted, drawn by sigma) or "attacker" (a learned
+        attacker agent, driven by actions).
     route_id: a movement of the scenario (``FROM_TO``).
     depart_s: departure time [s] from the start of the simulation.
     depart_speed_mps: speed at insertion [m/s]; None lets SUMO pick its desired speed.
@@ -41,7 +42,7 @@ class VehicleSpec:
     depart_s: float
     depart_speed_mps: float | None = None
     kind: str | None = None    # an adversary's kind (registered name)
-    attack: str | None = None  # an adversary's CAM attack (registered name), None: it tells the truth
+    attack: str | None = None  # an adversary's or attacker's CAM attack (registered name), None: the truth
 
     def __post_init__(self) -> None:
         if self.role not in ROLES:
@@ -59,6 +60,14 @@ class Population:
     @property
     def egos(self) -> tuple[VehicleSpec, ...]:
         return tuple(v for v in self.vehicles if v.role == "ego")
+
+    @property
+    def attackers(self) -> tuple[VehicleSpec, ...]:
+        return tuple(v for v in self.vehicles if v.role == "attacker")
+
+    @property
+    def agents(self) -> tuple[VehicleSpec, ...]:
+        return tuple(v for v in self.vehicles if v.role in ("ego", "attacker"))
 
     def role_of(self) -> dict[str, str]:
         return {v.vehicle_id: v.role for v in self.vehicles}
@@ -80,6 +89,10 @@ def ego_ids(n_egos: int) -> list[str]:
     return [f"ego_{i}" for i in range(n_egos)]
 
 
+def attacker_ids(n_attackers: int) -> list[str]:
+    return [f"attacker_{i}" for i in range(n_attackers)]
+
+
 def sample_population(
     scenario: Scenario,
     rng: np.random.Generator,
@@ -90,9 +103,14 @@ def sample_population(
     depart_window_s: float,
     ego_speed_mps: float,
     ego_arm_choices: tuple[str, ...] | None = None,
+    n_attackers: int = 0,
+    attacker_attacks: dict[str, float] | None = None,
 ) -> Population:
     """Draw one episode's population (see the module docstring); the egos start on distinct arms
-    drawn from ``ego_arm_choices`` (default: every arm of the scenario)."""
+    drawn from ``ego_arm_choices`` (default: every arm of the scenario). ``n_attackers`` learned
+    attackers start with the egos, at the limit, each on an arm no other agent uses, with a
+    movement drawn from that arm and a CAM attack drawn from ``attacker_attacks`` (attack ->
+    weight). With no attackers nothing more is drawn, so such episodes stay as they were."""
     choices = tuple(scenario.arms) if ego_arm_choices is None else tuple(ego_arm_choices)
     arms = list(rng.choice(len(choices), size=n_egos, replace=False))
     vehicles: list[VehicleSpec] = []
@@ -103,6 +121,21 @@ def sample_population(
         options = scenario.movements_from(arm)
         movement = options[int(rng.integers(len(options)))]
         vehicles.append(VehicleSpec(name, "ego", movement.route_id, ego_depart_s, ego_speed_mps))
+    if n_attackers:
+        free = [a for a in scenario.arms if a not in ego_arms]
+        if n_attackers > len(free):
+            raise ValueError(f"attackers.count: {n_attackers} attackers need as many arms free of egos, "
+                             f"scenario {scenario.name!r} leaves {len(free)}")
+        names = sorted(attacker_attacks or {})
+        weights = np.array([attacker_attacks[a] for a in names], dtype=float)
+        for name, arm_index in zip(attacker_ids(n_attackers), rng.choice(len(free), size=n_attackers, replace=False)):
+            arm = free[int(arm_index)]
+            ego_arms.add(arm)  # keeps honest departures clear of its insertion too
+            options = scenario.movements_from(arm)
+            movement = options[int(rng.integers(len(options)))]
+            attack = names[int(rng.choice(len(names), p=weights / weights.sum()))] if names else None
+            vehicles.append(VehicleSpec(name, "attacker", movement.route_id, ego_depart_s, ego_speed_mps,
+                                        attack=attack))
     lo, hi = honest_range
     n_honest = int(rng.integers(lo, hi + 1))
     honest = []
@@ -133,7 +166,7 @@ def assign_adversaries(
     ``attack_mixes[kind]`` (attack -> weight; an empty mix means it tells the truth). Draws
     nothing from ``rng`` when the count is 0, so sigma = 0 leaves the honest episode as it was.
     """
-    others = [i for i, v in enumerate(population.vehicles) if v.role != "ego"]
+    others = [i for i, v in enumerate(population.vehicles) if v.role == "honest"]
     n_adv = adversary_count(sigma, len(population.vehicles), len(others))
     if n_adv == 0:
         return population

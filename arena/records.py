@@ -29,12 +29,14 @@ RECORD_COLUMNS = ("run", "scenario", "policy", "sigma_train", "sigma", "adversar
 
 def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str, seed: int, episode: int,
                     sigma_train: float = math.nan) -> list[dict]:
-    """Rows for one finished episode from each ego's final ``info``."""
+    """Rows for one finished episode from each ego's final ``info`` (attackers' infos are skipped)."""
     rows = []
     specs = {v.vehicle_id: v for v in env.population.vehicles}
     mix = ",".join(f"{k}:{w:g}" for k, w in sorted(env.config.adversaries.mix.items())) if env.config.sigma > 0 else ""
     n_adversaries = sum(v.role == "adversary" for v in env.population.vehicles)
     for agent, info in sorted(final_infos.items()):
+        if info.get("role", "ego") != "ego":
+            continue  # an attacker's outcome is not a drive test
         partner = specs.get(info["collision_partner"])
         rows.append({
             "run": run, "scenario": env.scenario.name, "policy": policy, "sigma_train": sigma_train,

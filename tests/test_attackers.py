@@ -1,0 +1,104 @@
+"""Learned-attacker agents in the env (arena.attackers): API, physics, observation, reward, bad input."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from arena.config import ConfigError
+from arena.population import Population, VehicleSpec
+from tests.conftest import SPEED_LIMIT, WARMUP_S
+
+ATTACKER = {"count": 1, "attacks": {"fake_turn_signal": 1.0}}
+
+
+def _duel(offset_s: float) -> Population:
+    """The ego on the minor road (S_N), the attacker across it on the major road (W_E)."""
+    return Population((VehicleSpec("ego_0", "ego", "S_N", WARMUP_S, SPEED_LIMIT),
+                       VehicleSpec("attacker_0", "attacker", "W_E", WARMUP_S + offset_s, SPEED_LIMIT)))
+
+
+def test_parallel_api_with_an_attacker(make_env):
+    parallel_api_test(make_env(attackers=ATTACKER), num_cycles=200)
+
+
+def test_roles_spaces_and_an_ego_observation_that_does_not_grow(make_env):
+    plain = make_env()
+    size = plain.observation_space("ego_0").shape
+    plain.close()
+    env = make_env(attackers={"count": 1, "choose_signal": True})
+    assert env.roles == {"ego_0": "ego", "ego_1": "ego", "attacker_0": "attacker"}
+    assert env.observation_space("ego_0").shape == size  # an attacker is just another vehicle to an ego
+    assert env.action_space("attacker_0").n == 9
+    assert env.observation_space("attacker_0").shape[0] == (1 + 2 + 12) * 3  # self, both egos, vehicles
+
+
+def test_a_crash_into_the_ego_is_a_hit_by_sumos_word(make_env):
+    env = make_env(n_egos=1, attackers=ATTACKER)
+    env.reset(seed=0, options={"population": _duel(0.0)})
+    last = {}
+    while env.agents:
+        _, rewards, terminations, truncations, infos = env.step({a: 1 for a in env.agents})
+        last.update({a: (rewards[a], infos[a]) for a in infos if terminations[a] or truncations[a]})
+    pairs = [{c["collider"], c["victim"]} for c in env.collisions()]
+    assert {"ego_0", "attacker_0"} in pairs                      # SUMO's own collision report
+    assert last["attacker_0"][1]["outcome"] == "hit_ego" and last["attacker_0"][1]["target"] == "ego_0"
+    assert last["attacker_0"][0] == env.config.attackers.hit_reward
+    assert last["ego_0"][1]["outcome"] == "collision"
+    assert last["ego_0"][1]["collision_partner_kind"] == "attacker"
+
+
+def test_a_late_attacker_misses_and_is_not_paid(make_env):
+    env = make_env(n_egos=1, attackers=ATTACKER)
+    env.reset(seed=0, options={"population": _duel(1.0)})
+    total, final = 0.0, None
+    while env.agents:
+        _, rewards, terminations, truncations, infos = env.step({a: 1 for a in env.agents})
+        total += rewards.get("attacker_0", 0.0)
+        if "attacker_0" in infos and (terminations["attacker_0"] or truncations["attacker_0"]):
+            final = infos["attacker_0"]
+    assert env.collisions() == []
+    assert final["outcome"] == "missed" and final["target"] is None
+    assert total < 10.0
+
+
+def test_the_attacker_sees_the_ego_in_its_agent_slot_and_may_speed(make_env):
+    env = make_env(n_egos=1, attackers={**ATTACKER, "choose_signal": False})
+    observations, _ = env.reset(seed=0, options={"population": _duel(-3.0)})
+    fields = env.layouts["attacker"].fields_per_slot
+    top = 0.0
+    while env.agents:
+        if "attacker_0" in observations and "ego_0" in env.agents:
+            ego_row = env.vehicle_row("ego_0")
+            slot = observations["attacker_0"].reshape(-1, fields)[1]
+            scale, centre = env.layout.position_scale, env.layout.centre
+            # CAMs are 10 Hz with latency 0: the claim is at most one step old
+            assert np.hypot(slot[1] * scale + centre[0] - ego_row[0], slot[2] * scale + centre[1] - ego_row[1]) < 2.0
+        observations, *_ = env.step({a: 0 for a in env.agents})  # everyone speeds up
+        row = env.vehicle_row("attacker_0")
+        top = max(top, row[2]) if row is not None else top
+    assert SPEED_LIMIT < top <= SPEED_LIMIT * env.config.attackers.speed_factor + 1e-6
+
+
+def test_attacker_bad_input(make_env):
+    with pytest.raises(ConfigError, match="attackers.attacks: unknown CAM attack 'teleport'"):
+        make_env(attackers={"count": 1, "attacks": {"teleport": 1.0}})
+    with pytest.raises(ConfigError, match="attackers.count"):
+        make_env(n_egos=3, attackers={"count": 2})
+    with pytest.raises(ConfigError, match="attackers.count: must be 0 to 3"):
+        make_env(attackers={"count": -1})
+
+
+def test_attacker_episodes_repeat_bit_for_bit(make_env):
+    env = make_env(attackers={"count": 1})
+    runs = []
+    for _ in range(2):
+        observations, _ = env.reset(seed=5)
+        trace = []
+        rng = np.random.default_rng(0)
+        while env.agents:
+            actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
+            observations, rewards, *_ = env.step(actions)
+            trace.append((sorted(rewards.items()), [observations[a].tobytes() for a in sorted(observations)]))
+        runs.append(trace)
+    assert runs[0] == runs[1]
