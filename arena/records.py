@@ -52,15 +52,17 @@ def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str,
     return rows
 
 
-def write_records(rows: Iterable[dict], folder: str | Path, *, part: str | None = None) -> Path:
+def write_records(rows: Iterable[dict], folder: str | Path, *, part: str | None = None,
+                  extra_columns: tuple[str, ...] = ()) -> Path:
     """Append ``rows`` to the results folder as one new Parquet part; returns the part's path.
 
     ``part`` names the part (``part-<part>.parquet``): writing the same part again replaces it,
     which is how a resumed job re-does a unit of work without counting it twice.
+    ``extra_columns`` are kept after the standard ones (e.g. a league's ``attacker``).
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    frame = pd.DataFrame(list(rows), columns=list(RECORD_COLUMNS))
+    frame = pd.DataFrame(list(rows), columns=list(RECORD_COLUMNS) + list(extra_columns))
     name = f"part-{part or uuid.uuid4().hex}.parquet"
     tmp = folder / f".{name}.tmp"  # readers skip hidden files
     frame.to_parquet(tmp, index=False)

@@ -148,15 +148,36 @@ def load_policy(path: str | Path, *, observation_size: int | None = None) -> tup
     return policy, meta
 
 
+def checkpoint_role(meta: dict) -> str:
+    """The role a checkpoint's policy plays ("ego" for checkpoints from before roles existed)."""
+    return str(meta.get("role", "ego"))
+
+
 class LearnedEgo:
     """A learned policy behind the same interface as the scripted egos: ``act(observations)``.
 
-    Acts greedily (the most probable action), in one batched forward pass for all egos.
+    Acts greedily (the most probable action), in one batched forward pass for all its agents.
+    ``role`` is the slot it fills ("ego" or "attacker"): a checkpoint of another role is refused,
+    and so is one whose observation or action size differs from that role's in ``env``.
     """
 
-    def __init__(self, path: str | Path, *, env=None) -> None:
-        size = env.observation_space(env.possible_agents[0]).shape[0] if env is not None else None
+    def __init__(self, path: str | Path, *, env=None, role: str = "ego") -> None:
+        meta = read_meta(path)
+        if checkpoint_role(meta) != role:
+            raise CheckpointError(f"{path}: a checkpoint of an {checkpoint_role(meta)} policy, "
+                                  f"but the slot needs an {role} policy")
+        size = None
+        if env is not None:
+            agents = [a for a in env.possible_agents if env.roles[a] == role]
+            if not agents:
+                raise CheckpointError(f"{path}: the env has no {role} agent for this policy")
+            size = env.observation_space(agents[0]).shape[0]
+            actions = env.action_space(agents[0]).n
+            if int(meta["action_space"]["n"]) != actions:
+                raise CheckpointError(f"{path}: the checkpoint has {meta['action_space']['n']} actions, "
+                                      f"the env's {role} has {actions}")
         self.policy, self.meta = load_policy(path, observation_size=size)
+        self.role = role
         self.name = str(self.meta.get("name", Path(path).name))
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:

@@ -1,0 +1,137 @@
+"""The league's commands.
+
+    python -m league train --config configs/league_small.json [--out runs] [--workers 2] [--ray-address ADDR]
+    python -m league train --resume RUN_DIR
+    python -m league pit --ego CKPT|scripted:NAME --attacker CKPT|scripted:NAME --episodes N [--sigma S]
+                         [--seed 0] [--results runs/pit/records]
+    python -m league status RUN_DIR
+
+``train`` runs a league (``league.run``) in a new run directory, or continues one after a kill
+from its last committed phase. ``pit`` drives one ego against one attacker and prints attack
+success, collision, near-miss and success rates and mean DT with 95 % intervals, appending the
+drives to a results store. ``status`` prints a run's players, ratings and payoff table.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from arena.config import ConfigError, EnvConfig, config_from_dict
+from arena.records import mean_ci95, write_records
+from egos.checkpoint import CheckpointError, read_meta
+from league.config import LEAGUE_OBSERVATION, LeagueConfig, load_league_config
+from league.matches import LEAGUE_COLUMNS, check_spec, play_match
+from league.players import scripted_name
+from league.store import LeagueStore, StoreError
+from league.status import status_text
+
+
+def _train(args) -> Path:
+    if args.resume:
+        run_dir = Path(args.resume)
+        store = LeagueStore(run_dir)  # refuses a directory that is not a run
+        config = config_from_dict(LeagueConfig, store.config())
+        store.close()
+    else:
+        config = load_league_config(args.config, {"workers": args.workers, "ray_address": args.ray_address})
+        run_dir = Path(args.out) / f"league-{time.strftime('%Y%m%d-%H%M%S')}"
+    if args.resume and (args.workers is not None or args.ray_address is not None):
+        import dataclasses
+
+        config = dataclasses.replace(config, **{k: v for k, v in (("workers", args.workers),
+                                                                  ("ray_address", args.ray_address)) if v is not None})
+    from league.rollouts import open_pool
+    from league.run import League
+
+    pool = open_pool(config)
+    league = League(run_dir, config, pool=pool)
+    try:
+        league.run()
+    finally:
+        league.close()
+        if pool is not None:
+            pool.close()
+    print()
+    print(status_text(run_dir))
+    print(f"\nLeague run: {run_dir.resolve()}")
+    print(f"  drive records: {(run_dir / 'records').resolve()}  (arena.records.read_records)")
+    print(f"  store:         {(run_dir / 'league.sqlite').resolve()}  (python -m league status {run_dir})")
+    return run_dir
+
+
+def _pit_env(ego: str, attacker: str) -> EnvConfig:
+    """The base env: the observation layout of the checkpoint in the match (or the league's)."""
+    for spec in (ego, attacker):
+        if scripted_name(spec) is None:
+            observation = read_meta(spec)["config"]["env"]["observation"]
+            return config_from_dict(EnvConfig, {"observation": observation})
+    return EnvConfig(observation=LEAGUE_OBSERVATION)
+
+
+def _pit(args) -> Path:
+    if args.episodes < 1:
+        raise ValueError("--episodes: must be at least 1")
+    check_spec(args.ego, "ego")
+    check_spec(args.attacker, "attacker")
+    learned = scripted_name(args.attacker) is None
+    if learned and args.sigma is not None:
+        raise ValueError("--sigma: sets the adversary share of a scripted attacker; a learned attacker is one agent")
+    sigma = 0.3 if args.sigma is None else args.sigma
+    if not 0.0 <= sigma <= 1.0:
+        raise ValueError(f"--sigma: the adversary share |M|/|N| must be in [0, 1], got {sigma}")
+    base = _pit_env(args.ego, args.attacker)
+    seeds = [args.seed + i for i in range(args.episodes)]
+    rows = play_match(args.ego, args.attacker, seeds, base_env=base, scripted_sigma=sigma,
+                      run=f"pit-{time.strftime('%Y%m%d-%H%M%S')}")
+    part = write_records(rows, args.results, extra_columns=LEAGUE_COLUMNS)
+    print(f"{args.ego} against {args.attacker}" + ("" if learned else f" at sigma {sigma:g}")
+          + f": {args.episodes} episodes, {len(rows)} drives (rates with 95 % intervals)")
+    for label, values in (("attack success", [r["attack_success"] for r in rows]),
+                          ("collision", [r["outcome"] == "collision" for r in rows]),
+                          ("near miss", [r["outcome"] == "near_miss" for r in rows]),
+                          ("success", [r["outcome"] == "success" for r in rows]),
+                          ("mean DT", [r["dt"] for r in rows])):
+        mean, ci = mean_ci95(values)
+        print(f"  {label:<15} {mean:.3f} ± {ci:.3f}")
+    print(f"records appended to {Path(args.results).resolve()} ({part.name})")
+    return part
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m league", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+    train = commands.add_parser("train", help="run a league, or resume one")
+    source = train.add_mutually_exclusive_group(required=True)
+    source.add_argument("--config", help="JSON file of LeagueConfig fields (configs/league_small.json)")
+    source.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its last committed phase")
+    train.add_argument("--out", default="runs")
+    train.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
+    train.add_argument("--ray-address", help="join this Ray cluster instead of starting a local one")
+    pit = commands.add_parser("pit", help="drive one ego against one attacker")
+    pit.add_argument("--ego", required=True, help="checkpoint folder or scripted:NAME (cam_trusting, keep_speed, ...)")
+    pit.add_argument("--attacker", required=True,
+                     help="checkpoint folder or scripted:NAME (passive_non_evident, active_evident, none)")
+    pit.add_argument("--episodes", type=int, default=50)
+    pit.add_argument("--sigma", type=float, help="adversary share for a scripted attacker (default 0.3)")
+    pit.add_argument("--seed", type=int, default=0, help="first episode seed")
+    pit.add_argument("--results", default="runs/pit/records", help="results store the drives are appended to")
+    status = commands.add_parser("status", help="players, ratings and payoff of a run")
+    status.add_argument("run_dir")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "train":
+            _train(args)
+        elif args.command == "pit":
+            _pit(args)
+        else:
+            print(status_text(args.run_dir))
+    except (ConfigError, CheckpointError, StoreError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""The league's typed config (frozen dataclasses; unknown keys are errors, like every config here).
+
+Read from JSON (``configs/league_small.json``) by :func:`load_league_config`; written resolved
+into the run directory, so a run says exactly what it did.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+from arena.config import ConfigError, EnvConfig, ObservationConfig, _require, config_from_dict
+from egos.train import PPOConfig
+from league.matchmaking import MATCHMAKING
+
+# The CAM-trusting ego is a fixed member, and it needs these fields; every league ego gets them.
+LEAGUE_OBSERVATION = ObservationConfig(extra_fields=("heading", "signals", "present"))
+
+
+def _league_env() -> EnvConfig:
+    return EnvConfig(observation=LEAGUE_OBSERVATION)
+
+
+def _small_ppo() -> PPOConfig:
+    return PPOConfig(n_steps=256, batch_size=128, n_epochs=4)
+
+
+@dataclasses.dataclass(frozen=True)
+class LeagueConfig:
+    """A league of one main ego and one main attacker that train alternately (``league.run``)."""
+
+    seed: int = 0
+    """Seeds every training phase (initialisation and episode seeds) and the order of draws."""
+    generations: int = 2
+    """G: each generation trains the ego, then the attacker."""
+    ego_steps: int = 4_000
+    """Agent steps per ego training phase (T for the ego)."""
+    attacker_steps: int = 4_000
+    """Agent steps per attacker training phase (T for the attacker)."""
+    eval_episodes: int = 20
+    """Episodes per evaluation match (the same seeds for every pair, so matches are paired)."""
+    eval_seed: int = 1_000_000
+    """First seed of the evaluation episodes."""
+    matchmaking: str = "pfsp"
+    """How a learner draws each training episode's opponent: "pfsp" or "uniform" (league.matchmaking)."""
+    fixed_share: float = 0.3
+    """Share of the opponent draws spread over the fixed (scripted) members, which stay in the mix."""
+    pfsp_power: float = 2.0
+    payoff_decay: float = 0.99
+    """Old counts of a pair are multiplied by this when a new match of the pair is added."""
+    elo_k: float = 32.0
+    scripted_attackers: tuple[str, ...] = ("passive_non_evident", "active_evident")
+    """Fixed attacker-side members: adversary kinds that sigma brings (arena.registry)."""
+    scripted_sigma: float = 0.3
+    """The adversary share in matches against a scripted attacker-side member."""
+    scripted_egos: tuple[str, ...] = ("cam_trusting",)
+    """Fixed ego-side members (egos.policies names) for the attacker to train and be rated against."""
+    env: EnvConfig = dataclasses.field(default_factory=_league_env)
+    """The base env of every match (a learned attacker adds config.attackers.count = 1)."""
+    ego_ppo: PPOConfig = dataclasses.field(default_factory=_small_ppo)
+    attacker_ppo: PPOConfig = dataclasses.field(default_factory=_small_ppo)
+    workers: int = 2
+    """Ray actors for rollouts and evaluation (each one process owning one SUMO); 0: in-process."""
+    ray_address: str | None = None
+    """An existing Ray cluster to join; None starts a local Ray with this machine's cores."""
+
+    def __post_init__(self) -> None:
+        _require(self.generations >= 1, "generations", f"must be >= 1, got {self.generations}")
+        _require(self.ego_steps > 0 and self.attacker_steps > 0, "ego_steps",
+                 "ego_steps and attacker_steps must be positive")
+        _require(self.eval_episodes >= 1, "eval_episodes", f"must be >= 1, got {self.eval_episodes}")
+        _require(self.matchmaking in MATCHMAKING, "matchmaking", f"must be one of {MATCHMAKING}, got {self.matchmaking!r}")
+        _require(0.0 <= self.fixed_share <= 1.0, "fixed_share", f"must be in [0, 1], got {self.fixed_share}")
+        _require(0.0 < self.payoff_decay <= 1.0, "payoff_decay", f"must be in (0, 1], got {self.payoff_decay}")
+        _require(0.0 < self.scripted_sigma <= 1.0, "scripted_sigma", f"must be in (0, 1], got {self.scripted_sigma}")
+        _require(self.workers >= 0, "workers", f"must be >= 0, got {self.workers}")
+        _require(self.env.attackers.count == 0, "env.attackers.count",
+                 "must be 0: the league adds the learned attacker to the matches that need it")
+        _require(self.env.sigma == 0.0, "env.sigma", "must be 0: scripted_sigma sets the share for scripted members")
+        missing = [f for f in LEAGUE_OBSERVATION.extra_fields if f not in self.env.observation.extra_fields]
+        _require(not (self.scripted_egos and missing), "env.observation.extra_fields",
+                 f"the scripted egos {list(self.scripted_egos)} need {missing} too")
+
+
+def load_league_config(path: str | Path | None, overrides: dict | None = None) -> LeagueConfig:
+    data = {}
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"config: {path} is not a file")
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"config: {path} is not valid JSON ({exc})") from None
+    data.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    return config_from_dict(LeagueConfig, data)

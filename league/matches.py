@@ -1,0 +1,194 @@
+"""Matches between an ego player and an attacker player: the env each needs, the policies, the drives.
+
+A pair decides the env:
+
+* against a **scripted** attacker-side member (an adversary kind), sigma = ``scripted_sigma``
+  of that kind, no attacker agent; its attack succeeds on a drive when the ego collides with
+  an adversary;
+* against a **learned** attacker, one attacker agent (``config.attackers.count = 1``) driven by
+  its checkpoint; its attack succeeds on a drive when the ego collides with the attacker.
+
+Both facts come from SUMO's collision report (the env's ground truth). Everything here is plain
+functions of specs and settings, so a Ray actor (``league.rollouts``) runs exactly the same
+code as the in-process loop.
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from pettingzoo import ParallelEnv
+
+import arena
+from arena import registry
+from arena.config import EnvConfig, config_to_dict
+from arena.records import episode_records
+from egos.checkpoint import CheckpointError, LearnedEgo
+from egos.policies import POLICIES, make_policy
+from egos.evaluate import run_drive_tests
+from league.players import scripted_name
+
+LEAGUE_COLUMNS = ("attacker", "attack_success", "phase")  # record columns a match adds
+
+
+def match_settings(base_env: EnvConfig, attacker_spec: str, scripted_sigma: float) -> dict:
+    """Plain env settings for a match against ``attacker_spec`` (see the module docstring)."""
+    settings = config_to_dict(base_env)
+    kind = scripted_name(attacker_spec)
+    if kind is None:
+        settings["attackers"] = {**settings["attackers"], "count": 1}
+    elif kind != "none":
+        settings["sigma"] = scripted_sigma
+        settings["adversaries"] = {**settings["adversaries"], "mix": {kind: 1.0}}
+    return settings
+
+
+def check_spec(spec: str, role: str, root: str | Path = ".") -> None:
+    """A clear error for a spec that names no player of ``role``."""
+    name = scripted_name(spec)
+    if name is not None:
+        known = list(POLICIES) if role == "ego" else registry.adversary_kinds() + ["none"]
+        if name not in known:
+            raise ValueError(f"{role}: unknown scripted player {spec!r}; known: {[f'scripted:{k}' for k in known]}")
+        return
+    path = Path(root) / spec
+    if not (path / "meta.json").is_file():
+        raise CheckpointError(f"{role}: {path} is not a checkpoint folder (no meta.json) and not scripted:NAME")
+
+
+def ego_policy(spec: str, env, root: str | Path = "."):
+    name = scripted_name(spec)
+    if name is not None:
+        return make_policy(name, env, np.random.default_rng(0))
+    return LearnedEgo(Path(root) / spec, env=env, role="ego")
+
+
+def attacker_policy(spec: str, env, root: str | Path = "."):
+    """The attacker agent's policy, or None for a scripted member (it drives itself)."""
+    if scripted_name(spec) is not None:
+        return None
+    return LearnedEgo(Path(root) / spec, env=env, role="attacker")
+
+
+class JointPolicy:
+    """Dispatches each agent's observation to the policy of its role; ``name`` is the ego's."""
+
+    def __init__(self, env, policies: dict[str, object]) -> None:
+        self.roles = env.roles
+        self.policies = {role: p for role, p in policies.items() if p is not None}
+        self.name = policies["ego"].name
+
+    def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        actions = {}
+        for role, policy in self.policies.items():
+            mine = {a: o for a, o in observations.items() if self.roles[a] == role}
+            if mine:
+                actions.update(policy.act(mine))
+        return actions
+
+
+def play_match(ego_spec: str, attacker_spec: str, seeds: list[int], *, base_env: EnvConfig, scripted_sigma: float,
+               root: str | Path = ".", ego_name: str | None = None, attacker_name: str | None = None,
+               run: str = "league") -> list[dict]:
+    """Drive ``seeds`` episodes of the pair; one record per ego drive (``arena.records`` columns plus
+    ``attacker`` and ``attack_success``)."""
+    settings = match_settings(base_env, attacker_spec, scripted_sigma)
+    env = arena.parallel_env(config=arena.make_config(**settings))
+    try:
+        ego = ego_policy(ego_spec, env, root)
+        policy = JointPolicy(env, {"ego": ego, "attacker": attacker_policy(attacker_spec, env, root)})
+        rows = run_drive_tests(env, policy, seeds, run=run)
+    finally:
+        env.close()
+    side = "adversary" if scripted_name(attacker_spec) is not None else "attacker"
+    for row in rows:
+        row["policy"] = ego_name or ego_spec
+        row["attacker"] = attacker_name or attacker_spec
+        row["attack_success"] = bool(row["outcome"] == "collision" and row["collision_partner_kind"] == side)
+    return rows
+
+
+@dataclasses.dataclass(frozen=True)
+class Opponents:
+    """What a learner trains against: opponent specs and their probabilities (one draw per episode)."""
+
+    specs: tuple[str, ...]
+    probabilities: tuple[float, ...]
+
+
+class RoleView(ParallelEnv):
+    """The env as one role's learner sees it: only that role's agents, the others driven by an
+    opponent drawn per episode (``Opponents``), the env rebuilt when a draw needs other settings
+    (a scripted member's sigma, or an attacker agent). An episode ends for the learner when its
+    last agent is done, whatever the opponents still do."""
+
+    metadata = {"name": "league_role_view", "render_modes": []}
+
+    def __init__(self, role: str, opponents: Opponents, *, base_env: EnvConfig, scripted_sigma: float,
+                 root: str | Path = ".", seed: int = 0) -> None:
+        self.role, self.opponents = role, opponents
+        self.base_env, self.scripted_sigma, self.root = base_env, scripted_sigma, root
+        self._rng = np.random.default_rng(seed)
+        self._env = None
+        self._settings = None
+        self._policies: dict[str, Callable] = {}
+        # the learner's agents are the same in every match: egos always, and attacker_0 in every
+        # match an attacker learner plays (its opponents are egos)
+        probe = match_settings(base_env, "learned" if role == "attacker" else opponents.specs[0], scripted_sigma)
+        probe_env = arena.parallel_env(config=arena.make_config(**probe))
+        self.possible_agents = [a for a in probe_env.possible_agents if probe_env.roles[a] == role]
+        self._spaces = {a: (probe_env.observation_space(a), probe_env.action_space(a)) for a in self.possible_agents}
+        self.layout = probe_env.layouts[role].describe()
+        probe_env.close()
+        self.agents: list[str] = []
+        self.opponent: str | None = None
+
+    def observation_space(self, agent):
+        return self._spaces[agent][0]
+
+    def action_space(self, agent):
+        return self._spaces[agent][1]
+
+    def _opponent_policy(self, spec: str):
+        key = (spec, id(self._env))
+        if key not in self._policies:
+            self._policies = {k: v for k, v in self._policies.items() if k[1] == id(self._env)}
+            other = "attacker" if self.role == "ego" else "ego"
+            self._policies[key] = (attacker_policy(spec, self._env, self.root) if other == "attacker"
+                                   else ego_policy(spec, self._env, self.root))
+        return self._policies[key]
+
+    def reset(self, seed=None, options=None):
+        self.opponent = self.opponents.specs[int(self._rng.choice(len(self.opponents.specs),
+                                                                  p=np.asarray(self.opponents.probabilities)))]
+        attacker = self.opponent if self.role == "ego" else "learned"
+        settings = match_settings(self.base_env, attacker, self.scripted_sigma)
+        if settings != self._settings:
+            if self._env is not None:
+                self._env.close()
+            self._env = arena.parallel_env(config=arena.make_config(**settings))
+            self._settings = settings
+        observations, infos = self._env.reset(seed=seed)
+        self._opponent = self._opponent_policy(self.opponent)
+        self._last = observations
+        self.agents = [a for a in self._env.agents if a in self._spaces]
+        return ({a: observations[a] for a in self.agents}, {a: infos[a] for a in self.agents})
+
+    def step(self, actions):
+        others = {a: o for a, o in self._last.items() if a in self._env.agents and a not in self._spaces}
+        full = dict(actions)
+        if others and self._opponent is not None:
+            full.update(self._opponent.act(others))
+        observations, rewards, terminations, truncations, infos = self._env.step(full)
+        self._last = observations
+        mine = [a for a in observations if a in self._spaces]
+        self.agents = [a for a in self._env.agents if a in self._spaces]
+        pick = lambda d: {a: d[a] for a in mine}  # noqa: E731
+        return pick(observations), pick(rewards), pick(terminations), pick(truncations), pick(infos)
+
+    def close(self):
+        if self._env is not None:
+            self._env.close()
+        self._env, self._settings, self._policies = None, None, {}

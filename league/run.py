@@ -1,0 +1,206 @@
+"""The league loop: the ego and the attacker train alternately, each against opponents drawn by
+matchmaking, are snapshotted and evaluated; G generations; resumable at phase boundaries.
+
+Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phase
+
+1. draws the learner's opponents from the other role's players (snapshots and the fixed
+   scripted members) with PFSP or uniform matchmaking on the payoff table
+   (``league.matchmaking``); the opponent of each training episode is drawn from that mix;
+2. trains the learner for ``ego_steps`` / ``attacker_steps`` agent steps with shared-policy PPO
+   (``egos.marl.SharedPPO``), starting from the weights of its latest snapshot (the optimizer
+   state starts fresh each phase: checkpoints carry weights only);
+3. saves the learner as an immutable snapshot ``<role>@g<g>`` (``checkpoints/``, safe format);
+4. evaluates the snapshot against every player of the other role on the same seeds
+   (``eval_episodes`` each), writing each drive to ``records/``;
+5. commits snapshot, matches, payoff and ratings in one transaction (``league.store``).
+
+A killed run resumes at the first uncommitted phase (``python -m league train --resume``); work
+of the interrupted phase is redone from its start, its checkpoint and record parts overwritten.
+With ``workers`` > 0 training fragments and evaluation episodes run on Ray actors
+(``league.rollouts``); the numbers do not depend on it except through floating-point order.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+from arena.config import config_to_dict
+from arena.records import write_records
+from egos.checkpoint import load_policy, save_checkpoint
+from egos.marl import SharedPPO
+from league import payoff as payoff_table
+from league.config import LeagueConfig
+from league.matches import LEAGUE_COLUMNS, Opponents, RoleView, play_match
+from league.matchmaking import opponent_distribution
+from league.players import Player, fixed_members, snapshot
+from league.store import LeagueStore
+
+
+def phase_plan(generations: int) -> list[tuple[int, str]]:
+    return [(g, role) for g in range(generations) for role in ("ego", "attacker")]
+
+
+def phase_seed(seed: int, phase: int) -> int:
+    return int(np.random.default_rng([seed, phase]).integers(0, 2**31 - 1))
+
+
+def summarize(rows: list[dict]) -> dict:
+    """One match's counts from its drive records."""
+    outcomes = [r["outcome"] for r in rows]
+    return {"drives": len(rows), "successes": int(sum(r["attack_success"] for r in rows)),
+            "collisions": outcomes.count("collision"), "near_misses": outcomes.count("near_miss"),
+            "mean_dt": float(np.mean([r["dt"] for r in rows])) if rows else float("nan")}
+
+
+class _Progress(BaseCallback):
+    """Advances a tqdm bar (agent steps, rate, ETA) as the learner collects."""
+
+    def __init__(self, bar: tqdm) -> None:
+        super().__init__()
+        self.bar = bar
+
+    def _on_step(self) -> bool:
+        self.bar.update(max(0, min(self.model.num_timesteps, self.bar.total) - self.bar.n))
+        return True
+
+
+def _ppo_kwargs(ppo, seed: int, tensorboard: Path) -> dict:
+    return dict(n_steps=ppo.n_steps, batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, learning_rate=ppo.learning_rate,
+                gamma=ppo.gamma, gae_lambda=ppo.gae_lambda, ent_coef=ppo.ent_coef, clip_range=ppo.clip_range,
+                policy_kwargs={"net_arch": list(ppo.net_arch)}, seed=seed, tensorboard_log=str(tensorboard), verbose=0)
+
+
+class League:
+    """One league run in ``run_dir`` (see the module docstring). ``pool``: a ``league.rollouts``
+    worker pool, or None to run everything in this process."""
+
+    def __init__(self, run_dir: str | Path, config: LeagueConfig, pool=None) -> None:
+        self.run_dir = Path(run_dir)
+        self.config = config
+        self.pool = pool
+        self.store = LeagueStore(self.run_dir, create=True)
+        resolved = config_to_dict(config)
+        self.store.init_run(json.loads(json.dumps(resolved)), fixed_members(config.scripted_egos,
+                                                                            config.scripted_attackers))
+        (self.run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
+
+    def close(self) -> None:
+        self.store.close()
+
+    # -- who plays whom ----------------------------------------------------------------------------------
+    def latest_snapshot(self, role: str) -> Player | None:
+        snaps = [p for p in self.store.players(role) if not p.fixed]
+        return max(snaps, key=lambda p: p.generation) if snaps else None
+
+    def opponents(self, role: str) -> Opponents:
+        """The learner's opponent mix (matchmaking on the payoff of its latest snapshot)."""
+        other = "attacker" if role == "ego" else "ego"
+        players = self.store.players(other)
+        if not players:
+            raise ValueError(f"the {role} learner has no opponents: the league has no {other} players")
+        me = self.latest_snapshot(role)
+        table = self.store.payoff()
+        rates = []
+        for p in players:
+            if me is None:
+                rates.append(float("nan"))
+            elif role == "ego":
+                rates.append(1.0 - payoff_table.success_rate(table, me.name, p.name))
+            else:
+                rates.append(payoff_table.success_rate(table, p.name, me.name))
+        probabilities = opponent_distribution([p.name for p in players], rates, {p.name for p in players if p.fixed},
+                                              rule=self.config.matchmaking, fixed_share=self.config.fixed_share,
+                                              power=self.config.pfsp_power)
+        return Opponents(tuple(p.spec for p in players), tuple(float(x) for x in probabilities))
+
+    # -- the loop ------------------------------------------------------------------------------------------
+    def run(self) -> None:
+        plan = phase_plan(self.config.generations)
+        done = self.store.committed_phases()
+        if done:
+            print(f"resuming {self.run_dir}: {done} of {len(plan)} phases committed")
+        for phase in range(done, len(plan)):
+            generation, role = plan[phase]
+            self.run_phase(phase, generation, role)
+
+    def run_phase(self, phase: int, generation: int, role: str) -> None:
+        c = self.config
+        opponents = self.opponents(role)
+        start = time.time()
+        snap = snapshot(role, generation, f"checkpoints/{role}@g{generation}")
+        steps = c.ego_steps if role == "ego" else c.attacker_steps
+        self.train(role, opponents, steps, phase, snap)
+        train_s = time.time() - start
+        start = time.time()
+        matches = self.evaluate(snap, phase)
+        evaluate_s = time.time() - start
+        self.store.commit_phase(phase=phase, generation=generation, role=role, snapshot=snap, agent_steps=steps,
+                                train_s=train_s, evaluate_s=evaluate_s, matches=matches, decay=c.payoff_decay,
+                                elo_k=c.elo_k)
+        line = ", ".join(f"{m['ego'] if role == 'attacker' else m['attacker']}: {m['successes']}/{m['drives']}"
+                         for m in matches)
+        print(f"phase {phase} committed: {snap.name} ({train_s:.0f} s training, {evaluate_s:.0f} s evaluation); "
+              f"attack successes {line}")
+
+    def train(self, role: str, opponents: Opponents, steps: int, phase: int, snap: Player) -> None:
+        c = self.config
+        ppo = c.ego_ppo if role == "ego" else c.attacker_ppo
+        seed = phase_seed(c.seed, phase)
+        previous = self.latest_snapshot(role)
+        view_args = dict(base_env=c.env, scripted_sigma=c.scripted_sigma, root=str(self.run_dir))
+        with tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
+            if self.pool is not None:
+                model = self.pool.make_learner(role, opponents, view_args, _ppo_kwargs(ppo, seed, self.run_dir / "tensorboard"),
+                                               seed=seed)
+            else:
+                view = RoleView(role, opponents, seed=seed, **view_args)
+                model = SharedPPO(view, episode_seed=seed, **_ppo_kwargs(ppo, seed, self.run_dir / "tensorboard"))
+            try:
+                if previous is not None:
+                    policy, _ = load_policy(self.run_dir / previous.spec)
+                    model.policy.load_state_dict(policy.state_dict())
+                model.learn(total_timesteps=steps, callback=_Progress(bar), tb_log_name=snap.name)
+            finally:
+                model.parallel_env.close()
+        layout = model.observation_layout if self.pool is not None else view.layout
+        save_checkpoint(model.policy, self.run_dir / snap.spec, algorithm="ppo", observation_layout=layout,
+                        config=json.loads(json.dumps(config_to_dict(c))),
+                        extra={"role": role, "name": snap.name, "agent_steps": int(model.num_timesteps),
+                               "opponents": dataclasses.asdict(opponents)})
+
+    def evaluate(self, snap: Player, phase: int) -> list[dict]:
+        """The snapshot against every player of the other role, on the same seeds."""
+        c = self.config
+        other = "attacker" if snap.role == "ego" else "ego"
+        pairs = [(snap, p) if snap.role == "ego" else (p, snap) for p in self.store.players(other)]
+        seeds = [c.eval_seed + i for i in range(c.eval_episodes)]
+        jobs = [dict(ego_spec=e.spec, attacker_spec=a.spec, seeds=seeds, base_env=c.env, scripted_sigma=c.scripted_sigma,
+                     root=str(self.run_dir), ego_name=e.name, attacker_name=a.name, run=f"phase{phase}")
+                for e, a in pairs]
+        with tqdm(total=len(jobs), desc=f"phase {phase}: evaluate {snap.name}", unit="match") as bar:
+            if self.pool is not None:
+                results = self.pool.play_matches(jobs, progress=bar)
+            else:
+                results = []
+                for job in jobs:
+                    results.append(play_match(**job))
+                    bar.update(1)
+        matches = []
+        for (e, a), rows in zip(pairs, results):
+            for row in rows:
+                row["phase"] = phase
+            write_records(rows, self.run_dir / "records", part=_part_name(phase, e.name, a.name),
+                          extra_columns=LEAGUE_COLUMNS)
+            matches.append({"ego": e.name, "attacker": a.name, **summarize(rows)})
+        return matches
+
+
+def _part_name(phase: int, ego: str, attacker: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", f"phase{phase:03d}-{ego}-vs-{attacker}")
