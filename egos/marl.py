@@ -96,45 +96,41 @@ class EpisodeDriver:
                                          "outcome": info.get("outcome")}])
 
 
-class SharedPPO(EpisodeDriver, PPO):
-    """PPO over every ego of ``parallel_env`` with one shared policy (see the module docstring).
+class ColumnCollector(EpisodeDriver):
+    """Drives a ParallelEnv's episodes with a shared actor-critic policy and gathers, per agent,
+    a column of real transitions (see the module docstring). Episode state carries over from one
+    call of :meth:`collect` to the next, so a fragment may end mid-episode and the next one goes
+    on from there. It runs wherever its env is: inside :class:`SharedPPO`, or in a rollout worker
+    process that was sent the policy's weights (``league.rollouts``)."""
 
-    Args:
-        parallel_env: the PettingZoo ParallelEnv; its agents share one observation and action space.
-        episode_seed: seeds the generator that draws each episode's reset seed.
-        on_transition: called with (agent, observation, action, reward, done) for every transition
-            that enters the buffer (for tests and diagnostics).
-        **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per ego).
-    """
-
-    def __init__(self, parallel_env, *, episode_seed: int = 0,
-                 on_transition: Callable | None = None, policy: str = "MlpPolicy", **ppo_kwargs) -> None:
-        agents = list(parallel_env.possible_agents)
-        observation_space, action_space = shared_spaces(parallel_env)
-        super().__init__(policy, SpacesOnlyVecEnv(len(agents), observation_space, action_space), **ppo_kwargs)
+    def __init__(self, parallel_env, episode_seed: int) -> None:
         self._init_episodes(parallel_env, episode_seed)
-        self.slots = {agent: k for k, agent in enumerate(agents)}
-        self.on_transition = on_transition
+        self.slots = {agent: k for k, agent in enumerate(parallel_env.possible_agents)}
         self._starts: dict[str, bool] = {}
+        self.ep_info_buffer: list[dict] = []
 
     def _new_episode(self) -> None:
         super()._new_episode()
         self._starts = {a: True for a in self._observations}
 
-    def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
-        self.policy.set_training_mode(False)
-        rollout_buffer.reset()
-        callback.on_rollout_start()
+    def collect(self, policy, n_steps: int, gamma: float, device, *, on_transition: Callable | None = None,
+                on_step: Callable[[int], bool] | None = None):
+        """Fill every column with ``n_steps`` transitions.
+
+        Returns (columns, tails) or None if ``on_step`` (called with the transitions recorded at
+        each env step) asked to stop: a column is a list of (observation, action, reward, episode
+        start, value, log prob), a tail the (next observation, done) after its last transition.
+        """
         columns: list[list[tuple]] = [[] for _ in self.slots]
-        tails: list[tuple | None] = [None] * len(self.slots)  # (next observation, done) after a full column
+        tails: list[tuple | None] = [None] * len(self.slots)
         penv = self.parallel_env
-        while min(len(c) for c in columns) < n_rollout_steps:
+        while min(len(c) for c in columns) < n_steps:
             if self._observations is None or not penv.agents:
                 self._new_episode()
             live = list(penv.agents)
             batch = np.stack([self._observations[a] for a in live])
             with th.no_grad():
-                actions, values, log_probs = self.policy(obs_as_tensor(batch, self.device))
+                actions, values, log_probs = policy(obs_as_tensor(batch, device))
             actions = actions.cpu().numpy()
             new_obs, rewards, terminations, truncations, infos = penv.step(
                 {a: int(actions[i]) for i, a in enumerate(live)})
@@ -147,36 +143,79 @@ class SharedPPO(EpisodeDriver, PPO):
                 learn_reward = reward
                 if truncations[agent] and not terminations[agent]:  # a time limit: bootstrap (SB3 #633)
                     with th.no_grad():
-                        tail_value = self.policy.predict_values(obs_as_tensor(new_obs[agent][None], self.device))
-                    learn_reward += self.gamma * float(tail_value[0, 0])
-                if len(columns[k]) < n_rollout_steps:
+                        tail_value = policy.predict_values(obs_as_tensor(new_obs[agent][None], device))
+                    learn_reward += gamma * float(tail_value[0, 0])
+                if len(columns[k]) < n_steps:
                     columns[k].append((batch[i], actions[i], learn_reward, self._starts[agent], values[i], log_probs[i]))
                     recorded += 1
-                    if self.on_transition is not None:
-                        self.on_transition(agent, batch[i], int(actions[i]), reward, done)
-                    if len(columns[k]) == n_rollout_steps:
+                    if on_transition is not None:
+                        on_transition(agent, batch[i], int(actions[i]), reward, done)
+                    if len(columns[k]) == n_steps:
                         tails[k] = (new_obs[agent], done)
                 self._starts[agent] = False
             self._observations = new_obs
+            if on_step is not None and not on_step(recorded):
+                return None
+        return columns, tails
+
+
+def fill_rollout_buffer(rollout_buffer: RolloutBuffer, policy, columns: list[list[tuple]], tails: list[tuple],
+                        device) -> None:
+    """Columns (as :meth:`ColumnCollector.collect` returns them) into SB3's buffer, then GAE."""
+    for pos in range(len(columns[0])):
+        rows = [column[pos] for column in columns]
+        rollout_buffer.add(
+            np.stack([r[0] for r in rows]),
+            np.stack([r[1] for r in rows]).reshape(len(rows), -1),
+            np.array([r[2] for r in rows], dtype=np.float32),
+            np.array([r[3] for r in rows], dtype=np.float32),
+            th.stack([th.as_tensor(r[4]) for r in rows]),
+            th.stack([th.as_tensor(r[5]) for r in rows]),
+        )
+    with th.no_grad():
+        last_values = policy.predict_values(obs_as_tensor(np.stack([t[0] for t in tails]), device))
+    rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=np.array([t[1] for t in tails]))
+
+
+class SharedPPO(PPO):
+    """PPO over every agent of ``parallel_env`` with one shared policy (see the module docstring).
+
+    Args:
+        parallel_env: the PettingZoo ParallelEnv; its agents share one observation and action space.
+        episode_seed: seeds the generator that draws each episode's reset seed.
+        on_transition: called with (agent, observation, action, reward, done) for every transition
+            that enters the buffer (for tests and diagnostics).
+        n_slots: buffer columns (default: one per agent; a subclass that collects elsewhere may have more).
+        **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per agent).
+    """
+
+    def __init__(self, parallel_env, *, episode_seed: int = 0, on_transition: Callable | None = None,
+                 policy: str = "MlpPolicy", n_slots: int | None = None, **ppo_kwargs) -> None:
+        agents = list(parallel_env.possible_agents)
+        observation_space, action_space = shared_spaces(parallel_env)
+        super().__init__(policy, SpacesOnlyVecEnv(n_slots or len(agents), observation_space, action_space),
+                         **ppo_kwargs)
+        self.parallel_env = parallel_env
+        self.collector = ColumnCollector(parallel_env, episode_seed)
+        self.collector.ep_info_buffer = self.ep_info_buffer
+        self.on_transition = on_transition
+
+    def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+
+        def on_step(recorded: int) -> bool:
             self.num_timesteps += recorded
             callback.update_locals(locals())
-            if not callback.on_step():
-                return False
+            return callback.on_step()
 
-        for pos in range(n_rollout_steps):
-            rows = [column[pos] for column in columns]
-            rollout_buffer.add(
-                np.stack([r[0] for r in rows]),
-                np.stack([r[1] for r in rows]).reshape(len(rows), -1),
-                np.array([r[2] for r in rows], dtype=np.float32),
-                np.array([r[3] for r in rows], dtype=np.float32),
-                th.stack([r[4] for r in rows]),
-                th.stack([r[5] for r in rows]),
-            )
-        with th.no_grad():
-            last_values = self.policy.predict_values(obs_as_tensor(np.stack([t[0] for t in tails]), self.device))
-        rollout_buffer.compute_returns_and_advantage(last_values=last_values,
-                                                     dones=np.array([t[1] for t in tails]))
+        self.collector.ep_info_buffer = self.ep_info_buffer  # SB3 creates the buffer in learn()
+        collected = self.collector.collect(self.policy, n_rollout_steps, self.gamma, self.device,
+                                           on_transition=self.on_transition, on_step=on_step)
+        if collected is None:
+            return False
+        fill_rollout_buffer(rollout_buffer, self.policy, *collected, self.device)
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True

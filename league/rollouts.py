@@ -1,8 +1,243 @@
-"""Ray rollout workers (placeholder until the Ray path lands)."""
+"""Ray rollout workers: each actor is one process that owns one SUMO.
+
+A Ray round trip costs about 1.3 ms here, tens of SUMO steps, so an actor never serves one env
+step per call. It runs whole units of work with what it was sent:
+
+* **evaluation**: a chunk of whole episodes of one match (``league.matches.play_match``), the
+  drive records coming back in one reply;
+* **training**: a rollout fragment, ``n_steps`` transitions per learner agent, collected with
+  the policy weights the learner broadcast once for that rollout (``ray.put``: one copy, every
+  actor reads it). :class:`RayPPO` is stable-baselines3's PPO whose rollout buffer has one
+  column per (actor, learner agent); GAE and the update are SB3's own.
+
+Faults: actors are created with ``max_restarts=-1``. When one dies (a crash, an OOM kill,
+``kill -9``), Ray restarts it (its constructor runs again, so its SUMO starts from nothing), the
+pool resubmits the unit it was running, and the partial unit is never seen: a reply is all of a
+unit or nothing. Evaluation chunks have fixed seeds, so a redone chunk gives the very records
+the lost one would have. A redone training fragment starts new episodes (its worker's episode
+seeds continue from a generator that knows how many times it was restarted).
+
+``workers`` in the league config sets the actor count; ``ray_address`` joins a running cluster,
+otherwise a local Ray starts with this machine's cores.
+"""
 from __future__ import annotations
+
+import os
+import time
+from typing import Callable
+
+import numpy as np
+import torch as th
+
+from egos.marl import ColumnCollector, SharedPPO, fill_rollout_buffer
+
+EVAL_CHUNK_EPISODES = 10  # episodes per evaluation task at most (measured: 5 gave 1.2x on 2 actors, 10 gave 1.9x)
+
+
+def _ray():
+    import ray
+
+    return ray
 
 
 def open_pool(config):
+    """A :class:`WorkerPool` for ``config.workers`` actors, or None for in-process (0 workers)."""
     if config.workers == 0:
         return None
-    raise NotImplementedError("Ray workers are not built yet; run with --workers 0")
+    return WorkerPool(config.workers, address=config.ray_address)
+
+
+class _Worker:
+    """The actor's class (wrapped with ``ray.remote`` in :class:`WorkerPool`)."""
+
+    def __init__(self, index: int) -> None:
+        import warnings
+
+        warnings.filterwarnings("ignore")
+        th.set_num_threads(1)  # one core per actor: SUMO and a small MLP
+        self.index = index
+        self._phase_key = None
+        self._view = self._collector = self._policy = None
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def play(self, job: dict) -> list[dict]:
+        from league.matches import play_match
+
+        self._close_view()  # one SUMO per process: the training view's env must be closed
+        return play_match(**job)
+
+    def collect(self, setup: dict, weights: dict, n_steps: int, gamma: float, attempt: int):
+        """One fragment: ``n_steps`` transitions per learner agent with ``weights``.
+
+        ``setup`` (role, opponents, view settings, policy kwargs, seed) names the phase; the
+        worker builds its view and policy once per phase (and again after a restart)."""
+        key = (setup["key"], attempt)
+        if key != self._phase_key:
+            self._start_phase(setup, attempt)
+            self._phase_key = key
+        self._policy.load_state_dict({k: th.as_tensor(v) for k, v in weights.items()})
+        self._policy.set_training_mode(False)
+        columns, tails = self._collector.collect(self._policy, n_steps, gamma, "cpu")
+        infos = list(self._collector.ep_info_buffer)
+        self._collector.ep_info_buffer.clear()
+        plain = [[(o, a, r, s, float(v), float(lp)) for o, a, r, s, v, lp in column] for column in columns]
+        return plain, tails, infos
+
+    def _start_phase(self, setup: dict, attempt: int) -> None:
+        from stable_baselines3.common.policies import ActorCriticPolicy
+
+        from league.matches import RoleView
+
+        self._close_view()
+        seed = int(np.random.default_rng([setup["seed"], self.index, attempt]).integers(0, 2**31 - 1))
+        th.manual_seed(seed)  # its action sampling
+        self._view = RoleView(setup["role"], setup["opponents"], seed=seed, **setup["view_args"])
+        self._collector = ColumnCollector(self._view, seed)
+        agent = self._view.possible_agents[0]
+        self._policy = ActorCriticPolicy(self._view.observation_space(agent), self._view.action_space(agent),
+                                         lr_schedule=lambda _: 0.0, **setup["policy_kwargs"])
+
+    def _close_view(self) -> None:
+        if self._view is not None:
+            self._view.close()
+        self._view = self._collector = None
+        self._phase_key = None
+
+
+class WorkerPool:
+    """``n`` rollout actors with fault-tolerant task submission (see the module docstring)."""
+
+    def __init__(self, n: int, *, address: str | None = None) -> None:
+        ray = _ray()
+        if not ray.is_initialized():
+            if address:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+        actor = ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=0)(_Worker)
+        self.workers = [actor.remote(i) for i in range(n)]
+        self.restarts = [0] * n  # faults seen per worker (each one a resubmitted unit)
+
+    def __len__(self) -> int:
+        return len(self.workers)
+
+    def pids(self) -> list[int]:
+        ray = _ray()
+        return ray.get([w.pid.remote() for w in self.workers])
+
+    def close(self) -> None:
+        ray = _ray()
+        for w in self.workers:
+            ray.kill(w)
+        self.workers = []
+
+    def run(self, units: list[tuple[str, tuple]], on_done: Callable | None = None) -> list:
+        """Run ``units`` (method name, args) over the actors; results in unit order.
+
+        Each idle actor takes the next unit; a unit whose actor died is resubmitted (to the same
+        actor once Ray has restarted it) until it completes."""
+        ray = _ray()
+        from ray.exceptions import ActorDiedError, ActorUnavailableError, RayActorError
+
+        results: list = [None] * len(units)
+        pending = list(range(len(units)))
+        running: dict = {}  # object ref -> (unit index, worker index)
+        idle = list(range(len(self.workers)))
+        while pending or running:
+            while pending and idle:
+                unit, w = pending.pop(0), idle.pop(0)
+                method, args = units[unit]
+                running[getattr(self.workers[w], method).remote(*args, self.restarts[w]) if method == "collect"
+                        else getattr(self.workers[w], method).remote(*args)] = (unit, w)
+            done, _ = ray.wait(list(running), num_returns=1)
+            unit, w = running.pop(done[0])
+            try:
+                results[unit] = ray.get(done[0])
+            except (RayActorError, ActorDiedError, ActorUnavailableError):
+                self.restarts[w] += 1
+                pending.insert(0, unit)  # the partial unit is gone; do it again, whole
+                self._await_restart(w)
+            else:
+                if on_done is not None:
+                    on_done(unit)
+            idle.append(w)
+        return results
+
+    def _await_restart(self, w: int, timeout_s: float = 120.0) -> None:
+        """Wait until Ray has brought actor ``w`` back (its constructor has run again)."""
+        ray = _ray()
+        from ray.exceptions import GetTimeoutError, RayActorError
+
+        deadline = time.time() + timeout_s
+        while True:
+            try:
+                ray.get(self.workers[w].pid.remote(), timeout=10)
+                return
+            except (RayActorError, GetTimeoutError):
+                if time.time() > deadline:
+                    raise RuntimeError(f"rollout actor {w} did not come back within {timeout_s} s") from None
+                time.sleep(0.2)
+
+    def play_matches(self, jobs: list[dict], progress=None) -> list[list[dict]]:
+        """Every match's drive records, its episodes split into chunks across the actors."""
+        units, owner = [], []
+        for m, job in enumerate(jobs):
+            seeds = list(job["seeds"])
+            chunk = max(1, min(EVAL_CHUNK_EPISODES, -(-len(seeds) // len(self.workers))))  # every actor gets work
+            for i in range(0, len(seeds), chunk):
+                units.append(("play", ({**job, "seeds": seeds[i:i + chunk]},)))
+                owner.append(m)
+        remaining = [sum(1 for o in owner if o == m) for m in range(len(jobs))]
+
+        def on_done(unit: int) -> None:
+            remaining[owner[unit]] -= 1
+            if progress is not None and remaining[owner[unit]] == 0:
+                progress.update(1)
+
+        results = self.run(units, on_done)
+        out: list[list[dict]] = [[] for _ in jobs]
+        for m, rows in zip(owner, results):
+            out[m].extend(rows)
+        return out
+
+    def make_learner(self, role: str, opponents, view_args: dict, ppo_kwargs: dict, *, seed: int) -> "RayPPO":
+        return RayPPO(self, role, opponents, view_args, **{**ppo_kwargs, "seed": seed})
+
+
+class RayPPO(SharedPPO):
+    """SharedPPO whose rollouts come from the pool's actors (see the module docstring)."""
+
+    def __init__(self, pool: WorkerPool, role: str, opponents, view_args: dict, **ppo_kwargs) -> None:
+        from league.matches import RoleView
+
+        seed = int(ppo_kwargs.pop("seed"))
+        # a local view only for the spaces and layout (its SUMO never starts)
+        probe = RoleView(role, opponents, seed=seed, **view_args)
+        self.observation_layout = probe.layout
+        super().__init__(probe, episode_seed=seed, n_slots=len(pool) * len(probe.possible_agents), seed=seed,
+                         **ppo_kwargs)
+        self.pool = pool
+        self.setup = {"key": (role, seed, id(self)), "role": role, "opponents": opponents, "view_args": view_args,
+                      "seed": seed, "policy_kwargs": dict(ppo_kwargs.get("policy_kwargs") or {})}
+
+    def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
+        ray = _ray()
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+        weights = ray.put({k: v.detach().cpu().numpy() for k, v in self.policy.state_dict().items()})
+        units = [("collect", (self.setup, weights, n_rollout_steps, self.gamma)) for _ in range(len(self.pool))]
+        columns, tails = [], []
+        for fragment_columns, fragment_tails, infos in self.pool.run(units):
+            columns += fragment_columns
+            tails += fragment_tails
+            self.ep_info_buffer.extend(infos)
+        self.num_timesteps += sum(len(c) for c in columns)
+        callback.update_locals(locals())
+        if not callback.on_step():
+            return False
+        fill_rollout_buffer(rollout_buffer, self.policy, columns, tails, self.device)
+        callback.on_rollout_end()
+        return True

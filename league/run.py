@@ -11,7 +11,8 @@ Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phas
    state starts fresh each phase: checkpoints carry weights only);
 3. saves the learner as an immutable snapshot ``<role>@g<g>`` (``checkpoints/``, safe format);
 4. evaluates the snapshot against every player of the other role on the same seeds
-   (``eval_episodes`` each), writing each drive to ``records/``;
+   (``eval_episodes`` each; phase 0 also plays the fixed members against each other once),
+   writing each drive to ``records/``;
 5. commits snapshot, matches, payoff and ratings in one transaction (``league.store``).
 
 A killed run resumes at the first uncommitted phase (``python -m league train --resume``); work
@@ -180,6 +181,9 @@ class League:
         c = self.config
         other = "attacker" if snap.role == "ego" else "ego"
         pairs = [(snap, p) if snap.role == "ego" else (p, snap) for p in self.store.players(other)]
+        if phase == 0:  # the fixed members' own matches, once, so the payoff table has them too
+            pairs += [(e, a) for e in self.store.players("ego") if e.fixed for a in self.store.players("attacker")
+                      if a.fixed]
         seeds = [c.eval_seed + i for i in range(c.eval_episodes)]
         jobs = [dict(ego_spec=e.spec, attacker_spec=a.spec, seeds=seeds, base_env=c.env, scripted_sigma=c.scripted_sigma,
                      root=str(self.run_dir), ego_name=e.name, attacker_name=a.name, run=f"phase{phase}")

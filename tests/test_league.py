@@ -1,0 +1,240 @@
+"""The league: pure functions with reference values, the store, the loop, resume after kill -9,
+pit and status, and bad input."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arena.config import ConfigError
+from arena.records import read_records
+from egos.checkpoint import CheckpointError
+from league import payoff
+from league.__main__ import main as league_main
+from league.config import LeagueConfig, load_league_config
+from league.matches import match_settings, play_match
+from league.matchmaking import opponent_distribution, pfsp_weights
+from league.players import Player
+from league.ratings import elo_update, expected_score
+from league.run import League, phase_plan
+from league.store import LeagueStore, StoreError
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = {"generations": 2, "ego_steps": 256, "attacker_steps": 256, "eval_episodes": 3, "workers": 0,
+        "ego_ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        "attacker_ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}
+
+
+# -- pure functions ------------------------------------------------------------------------------------------
+def test_elo_reference_values():
+    assert elo_update(1000.0, 1000.0, 1.0, k=32) == pytest.approx((1016.0, 984.0))
+    assert expected_score(1200.0, 1000.0) == pytest.approx(0.759747, abs=1e-6)
+    ego, attacker = elo_update(1200.0, 1000.0, 0.5, k=32)
+    assert ego == pytest.approx(1200.0 - 8.3119, abs=1e-3) and ego + attacker == pytest.approx(2200.0)
+    with pytest.raises(ValueError, match="ego_score"):
+        elo_update(1000.0, 1000.0, 1.5)
+
+
+def test_payoff_decays_old_counts_and_leaves_unplayed_pairs_nan():
+    table = payoff.add_match({}, "ego@g0", "attacker@g0", 3, 10, decay=0.5)
+    table = payoff.add_match(table, "ego@g0", "attacker@g0", 5, 10, decay=0.5)
+    assert table[("ego@g0", "attacker@g0")] == pytest.approx((6.5, 15.0))
+    assert payoff.success_rate(table, "ego@g0", "attacker@g0") == pytest.approx(6.5 / 15.0)
+    assert math.isnan(payoff.success_rate(table, "ego@g0", "scripted:active_evident"))
+    frame = payoff.matrix(table, ["ego@g0"], ["attacker@g0", "scripted:active_evident"])
+    assert frame.loc["ego@g0", "attacker@g0"] == pytest.approx(0.4333, abs=1e-4)
+    assert math.isnan(frame.loc["ego@g0", "scripted:active_evident"])
+    with pytest.raises(ValueError):
+        payoff.add_match({}, "e", "a", 11, 10)
+
+
+def test_pfsp_reference_weights_and_the_fixed_share():
+    weights = pfsp_weights([0.0, 0.5, 1.0, float("nan")], power=2.0, floor=0.02)
+    assert weights == pytest.approx(np.array([1.0, 0.25, 0.02, 0.25]) / 1.52)
+    p = opponent_distribution(["a", "b", "fixed"], [0.0, 1.0, 0.5], {"fixed"}, rule="pfsp", fixed_share=0.3)
+    base = pfsp_weights([0.0, 1.0, 0.5])
+    assert p == pytest.approx(0.7 * base + 0.3 * np.array([0, 0, 1.0]))
+    assert opponent_distribution(["a", "b"], [0.1, 0.9], set(), rule="uniform") == pytest.approx([0.5, 0.5])
+    with pytest.raises(ValueError, match="matchmaking"):
+        opponent_distribution(["a"], [0.5], set(), rule="elo")
+
+
+def test_phase_plan_alternates_roles():
+    assert phase_plan(2) == [(0, "ego"), (0, "attacker"), (1, "ego"), (1, "attacker")]
+
+
+# -- config and store ----------------------------------------------------------------------------------------
+def test_league_config_names_bad_fields(tmp_path):
+    with pytest.raises(ConfigError, match="generationz: unknown config key; did you mean 'generations'"):
+        load_league_config(None, {"generationz": 2})
+    with pytest.raises(ConfigError, match="^matchmaking: "):
+        LeagueConfig(matchmaking="elo")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ConfigError, match="not valid JSON"):
+        load_league_config(bad)
+
+
+def test_store_commits_a_phase_once_and_in_order(tmp_path):
+    store = LeagueStore(tmp_path / "run", create=True)
+    store.init_run({"generations": 1}, [Player("scripted:active_evident", "attacker", "fixed", "scripted:active_evident")])
+    snap = Player("ego@g0", "ego", "snapshot", "checkpoints/ego@g0", 0)
+    match = {"ego": "ego@g0", "attacker": "scripted:active_evident", "drives": 10, "successes": 4, "collisions": 5,
+             "near_misses": 1, "mean_dt": 0.5}
+    store.commit_phase(phase=0, generation=0, role="ego", snapshot=snap, agent_steps=100, train_s=1, evaluate_s=1,
+                       matches=[match], decay=0.99, elo_k=32)
+    with pytest.raises(StoreError, match="phases commit in order, once"):
+        store.commit_phase(phase=0, generation=0, role="ego", snapshot=snap, agent_steps=100, train_s=1,
+                           evaluate_s=1, matches=[match], decay=0.99, elo_k=32)
+    assert store.committed_phases() == 1
+    assert store.payoff() == {("ego@g0", "scripted:active_evident"): (4.0, 10.0)}
+    ratings = store.ratings()
+    assert ratings["ego@g0"] + ratings["scripted:active_evident"] == pytest.approx(2000.0)
+    with pytest.raises(StoreError, match="unknown player 'ego@g7'"):
+        store.player("ego@g7")
+    with pytest.raises(StoreError, match="another config"):
+        store.init_run({"generations": 2}, [])
+    store.close()
+
+
+def test_a_directory_that_is_not_a_run(tmp_path, capsys):
+    with pytest.raises(StoreError, match="not a league run directory"):
+        LeagueStore(tmp_path)
+    with pytest.raises(SystemExit):
+        league_main(["status", str(tmp_path)])
+    assert "not a league run directory" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        league_main(["train", "--resume", str(tmp_path)])
+
+
+# -- the loop ------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """A two-generation league with tiny budgets, in-process (the Ray path: tests/test_rollouts.py)."""
+    run_dir = tmp_path_factory.mktemp("league") / "run"
+    league = League(run_dir, load_league_config(None, TINY))
+    league.run()
+    league.close()
+    return run_dir
+
+
+def test_a_two_generation_league_completes_consistently(tiny_run):
+    store = LeagueStore(tiny_run)
+    assert store.committed_phases() == 4
+    names = [p.name for p in store.players()]
+    assert sorted(names) == sorted(["scripted:cam_trusting", "scripted:passive_non_evident",
+                                    "scripted:active_evident", "ego@g0", "attacker@g0", "ego@g1", "attacker@g1"])
+    # every snapshot met every player of the other role that existed when it was evaluated
+    matches = store.matches()
+    assert [(m["ego"], m["attacker"]) for m in matches if m["phase"] == 2] == [
+        ("ego@g1", "attacker@g0"), ("ego@g1", "scripted:active_evident"), ("ego@g1", "scripted:passive_non_evident")]
+    records = read_records(tiny_run / "records")
+    assert len(records) == sum(m["drives"] for m in matches) == 3 * 2 * len(matches)
+    # phase 0: ego@g0 against 2 scripted attackers, and scripted:cam_trusting against both
+    assert records.groupby("phase").size().to_dict() == {0: 24, 1: 12, 2: 18, 3: 18}
+    for m in matches:  # the store's counts are the records' counts
+        mine = records[(records.policy == m["ego"]) & (records.attacker == m["attacker"]) & (records.phase == m["phase"])]
+        assert int(mine.attack_success.sum()) == m["successes"] and len(mine) == m["drives"]
+    assert (tiny_run / "checkpoints" / "attacker@g1" / "meta.json").is_file()
+    meta = json.loads((tiny_run / "checkpoints" / "attacker@g1" / "meta.json").read_text())
+    assert meta["role"] == "attacker" and meta["action_space"]["n"] == 9
+    store.close()
+
+
+def test_status_prints_players_ratings_and_payoff(tiny_run, capsys):
+    league_main(["status", str(tiny_run)])
+    out = capsys.readouterr().out
+    assert "4 of 4 phases committed" in out and "attacker@g1" in out and "Payoff" in out
+
+
+def test_resume_after_kill_9_loses_nothing_and_counts_nothing_twice(tmp_path):
+    config = tmp_path / "league.json"
+    config.write_text(json.dumps(TINY))
+    out = tmp_path / "runs"
+    command = [sys.executable, "-m", "league", "train", "--config", str(config), "--out", str(out)]
+    process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    committed = 0
+    while time.time() < deadline and committed < 1:
+        time.sleep(0.2)
+        dbs = list(out.glob("league-*/league.sqlite"))
+        if dbs:
+            try:
+                with sqlite3.connect(dbs[0]) as db:
+                    committed = db.execute("SELECT COUNT(*) FROM phases").fetchone()[0]
+            except sqlite3.OperationalError:
+                pass
+    time.sleep(0.5)  # into phase 1 (training the attacker)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    assert committed >= 1, "the league committed no phase in time"
+    run_dir = next(out.glob("league-*"))
+    before = LeagueStore(run_dir)
+    done_before = before.committed_phases()
+    matches_before = before.matches()
+    before.close()
+    assert done_before < 4, "the kill came too late to test a resume"
+
+    league_main(["train", "--resume", str(run_dir)])
+    store = LeagueStore(run_dir)
+    assert store.committed_phases() == 4
+    assert store.matches()[:len(matches_before)] == matches_before  # what was committed stays as it was
+    records = read_records(run_dir / "records")
+    assert len(records) == sum(m["drives"] for m in store.matches())  # no drive counted twice
+    assert sum(n for (_, n) in store.payoff().values()) == pytest.approx(
+        sum(m["drives"] for m in store.matches()), rel=0.05)  # decay 0.99 on repeated pairs only
+    store.close()
+
+
+# -- pit and bad input ---------------------------------------------------------------------------------------
+def test_pit_scripted_players_prints_rates_and_appends_records(tmp_path, capsys):
+    results = tmp_path / "records"
+    league_main(["pit", "--ego", "scripted:cam_trusting", "--attacker", "scripted:active_evident",
+                 "--episodes", "4", "--sigma", "0.5", "--results", str(results)])
+    out = capsys.readouterr().out
+    for label in ("attack success", "collision", "near miss", "success", "mean DT"):
+        assert label in out
+    league_main(["pit", "--ego", "scripted:keep_speed", "--attacker", "scripted:none", "--episodes", "2",
+                 "--results", str(results)])
+    records = read_records(results)
+    assert len(records) == 12 and set(records.attacker) == {"scripted:active_evident", "scripted:none"}
+    assert not records[records.attacker == "scripted:none"].attack_success.any()
+
+
+def test_pit_bad_input_is_one_clear_error(tiny_run, capsys):
+    ego = str(tiny_run / "checkpoints" / "ego@g0")
+    for argv, message in (
+        (["--ego", "scripted:nobody", "--attacker", "scripted:none"], "unknown scripted player 'scripted:nobody'"),
+        (["--ego", ego, "--attacker", ego], "the slot needs an attacker policy"),
+        (["--ego", "scripted:cam_trusting", "--attacker", str(tiny_run)], "not a checkpoint folder"),
+        (["--ego", ego, "--attacker", "scripted:active_evident", "--sigma", "1.5"], "must be in [0, 1]"),
+    ):
+        with pytest.raises(SystemExit):
+            league_main(["pit", *argv, "--episodes", "1"])
+        assert message in capsys.readouterr().err, argv
+
+
+def test_an_attacker_of_another_observation_size_is_refused(tiny_run):
+    from arena.config import EnvConfig
+
+    attacker = "checkpoints/attacker@g0"
+    with pytest.raises(CheckpointError, match="expects observations of size .* the env gives"):
+        play_match("scripted:keep_speed", attacker, [0], base_env=EnvConfig(), scripted_sigma=0.3, root=tiny_run)
+
+
+def test_match_settings_per_kind_of_attacker():
+    from arena.config import EnvConfig
+
+    assert match_settings(EnvConfig(), "checkpoints/attacker@g0", 0.3)["attackers"]["count"] == 1
+    scripted = match_settings(EnvConfig(), "scripted:passive_non_evident", 0.3)
+    assert scripted["sigma"] == 0.3 and scripted["adversaries"]["mix"] == {"passive_non_evident": 1.0}
+    assert match_settings(EnvConfig(), "scripted:none", 0.3)["sigma"] == 0.0

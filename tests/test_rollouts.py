@@ -1,0 +1,82 @@
+"""Ray rollout workers: a league end to end on a local Ray, and actors killed mid-unit."""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+from arena.config import EnvConfig
+from league.config import LEAGUE_OBSERVATION, load_league_config
+from league.matches import Opponents, play_match
+from league.run import League
+from league.store import LeagueStore
+from tests.test_league import TINY
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module")
+def pool():
+    from league.rollouts import WorkerPool
+
+    workers = WorkerPool(2)
+    workers.pids()  # both actors up before any test starts timing
+    yield workers
+    workers.close()
+    ray.shutdown()
+
+
+def _kill_later(pid: int, delay_s: float) -> threading.Thread:
+    thread = threading.Thread(target=lambda: (time.sleep(delay_s), os.kill(pid, signal.SIGKILL)))
+    thread.start()
+    return thread
+
+
+def test_a_killed_evaluation_actor_is_restarted_and_its_chunk_redone_whole(pool):
+    base = EnvConfig(observation=LEAGUE_OBSERVATION)
+    job = dict(ego_spec="scripted:cam_trusting", attacker_spec="scripted:active_evident", seeds=list(range(20)),
+               base_env=base, scripted_sigma=0.3)
+    expected = play_match(**job)  # in this process
+    pool.play_matches([job])      # warm: both actors have imported everything
+    restarts = sum(pool.restarts)
+    pid = pool.pids()[0]
+    killer = _kill_later(pid, 0.4)
+    (rows,) = pool.play_matches([job])  # two chunks of 10 episodes, one per actor
+    killer.join()
+    assert sum(pool.restarts) == restarts + 1, "the kill should have hit a running chunk"
+    assert pool.pids()[0] != pid                       # Ray restarted the actor
+    assert len(rows) == len(expected) == 40            # exactly every drive, once
+    key = lambda r: (r["seed"], r["agent"])            # noqa: E731
+    assert [(key(r), r["outcome"], r["dt"]) for r in sorted(rows, key=key)] == \
+        [(key(r), r["outcome"], r["dt"]) for r in sorted(expected, key=key)]
+
+
+def test_a_killed_training_actor_drops_its_fragment_and_training_goes_on(pool):
+    opponents = Opponents(("scripted:active_evident",), (1.0,))
+    view_args = dict(base_env=EnvConfig(observation=LEAGUE_OBSERVATION), scripted_sigma=0.3, root=".")
+    model = pool.make_learner("ego", opponents, view_args, dict(n_steps=256, batch_size=128, n_epochs=1, verbose=0),
+                              seed=3)
+    model.learn(total_timesteps=1)  # warm: the actors build their views
+    restarts = sum(pool.restarts)
+    killer = _kill_later(pool.pids()[1], 0.3)
+    model.learn(total_timesteps=2 * 2 * 256 * 2, reset_num_timesteps=True)
+    killer.join()
+    model.parallel_env.close()
+    assert sum(pool.restarts) == restarts + 1
+    # two rollouts of 2 actors x 2 egos x 256 transitions: the lost fragment was redone, not spliced
+    assert model.num_timesteps == 2 * 2 * 2 * 256
+    assert model.rollout_buffer.full and model.rollout_buffer.buffer_size == 256
+
+
+def test_a_two_generation_league_on_ray(pool, tmp_path):
+    league = League(tmp_path / "run", load_league_config(None, {**TINY, "workers": 2}), pool=pool)
+    league.run()
+    league.close()
+    store = LeagueStore(tmp_path / "run")
+    assert store.committed_phases() == 4
+    assert {p.name for p in store.players() if not p.fixed} == {"ego@g0", "attacker@g0", "ego@g1", "attacker@g1"}
+    assert all(m["drives"] == 2 * TINY["eval_episodes"] for m in store.matches())
+    store.close()
