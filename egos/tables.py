@@ -10,14 +10,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt  # headless, matplotlib picks Agg by itself; a notebook keeps its inline backend
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from arena.records import mean_ci95  # noqa: E402
+from arena.records import mean_ci95
 
 METRICS = {"mean_dt": ("E(pi) = mean DT", lambda g: g["dt"]),
            "collision_rate": ("collision rate", lambda g: g["outcome"] == "collision"),
@@ -81,19 +78,37 @@ def markdown(tables: dict) -> str:
     return "\n".join(parts)
 
 
-def heatmap(means: pd.DataFrame, title: str, path: Path) -> None:
-    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * len(means.columns), 1.2 + 0.6 * len(means.index)))
-    image = ax.imshow(means.to_numpy(dtype=float), cmap="viridis", aspect="auto")
+def draw_heatmap(ax, means: pd.DataFrame, title: str, halves: pd.DataFrame | None = None, *, cmap: str = "viridis",
+                 vmin: float | None = None, vmax: float | None = None):
+    """A table as a heatmap on ``ax``, each cell labelled with its value (and ± its 95 % half-width)."""
+    values = means.to_numpy(dtype=float)
+    image = ax.imshow(values, cmap=cmap, aspect="auto", vmin=vmin, vmax=vmax)
     ax.set_xticks(range(len(means.columns)), means.columns, rotation=30, ha="right")
     ax.set_yticks(range(len(means.index)), means.index)
-    for (i, j), value in np.ndenumerate(means.to_numpy(dtype=float)):
+    low, high = np.nanmin(values) if np.isfinite(values).any() else 0.0, np.nanmax(values) if np.isfinite(values).any() else 1.0
+    for (i, j), value in np.ndenumerate(values):
         if not math.isnan(value):
-            ax.text(j, i, f"{value:.2f}", ha="center", va="center", color="white" if value < 0.6 else "black")
+            label = f"{value:.2f}" if halves is None else f"{value:.2f}\n±{halves.iloc[i, j]:.2f}"
+            light = value < (low + high) / 2 if cmap == "viridis" else value > (low + high) / 2
+            ax.text(j, i, label, ha="center", va="center", fontsize=8, color="white" if light else "black")
     ax.set_title(title)
-    fig.colorbar(image, ax=ax)
+    return image
+
+
+def heatmap(means: pd.DataFrame, title: str, path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * len(means.columns), 1.2 + 0.6 * len(means.index)))
+    fig.colorbar(draw_heatmap(ax, means, title), ax=ax)
     fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
+
+
+def newest_records(root: str | Path = Path(__file__).resolve().parents[1] / "runs") -> Path:
+    """The records folder of the most recent evaluation or sweep under ``root`` (the project's ``runs/``)."""
+    folders = [p for pattern in ("evaluate-*/records", "sweep-*/records") for p in Path(root).glob(pattern)]
+    if not folders:
+        raise FileNotFoundError(f"{root}: no evaluation records here (python -m egos.evaluate ...)")
+    return max(folders, key=lambda p: p.stat().st_mtime)
 
 
 def write_tables(records: pd.DataFrame, out_dir: str | Path) -> Path:

@@ -19,6 +19,7 @@ import os
 import time
 from pathlib import Path
 
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
@@ -146,6 +147,9 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
     checkpoints.mkdir(parents=True, exist_ok=True)
     resolved = config_to_dict(config)
     (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
+    # Small MLPs: one torch thread is faster than two here (measured 1203 against 962 agent
+    # steps/s with SharedPPO on 2 cores) and leaves the other core free.
+    th.set_num_threads(1)
     env = arena.parallel_env(config=config.env)
     try:
         model = make_model(config, env, run_dir / "tensorboard")

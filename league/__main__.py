@@ -86,7 +86,8 @@ def _pit(args) -> Path:
     rows = play_match(args.ego, args.attacker, seeds, base_env=base, scripted_sigma=sigma,
                       run=f"pit-{time.strftime('%Y%m%d-%H%M%S')}")
     part = write_records(rows, args.results, extra_columns=LEAGUE_COLUMNS)
-    print(f"{args.ego} against {args.attacker}" + ("" if learned else f" at sigma {sigma:g}")
+    scripted_kind = scripted_name(args.attacker) not in (None, "none")
+    print(f"{args.ego} against {args.attacker}" + (f" at sigma {sigma:g}" if scripted_kind else "")
           + f": {args.episodes} episodes, {len(rows)} drives (rates with 95 % intervals)")
     for label, values in (("attack success", [r["attack_success"] for r in rows]),
                           ("collision", [r["outcome"] == "collision" for r in rows]),

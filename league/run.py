@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
@@ -145,8 +146,7 @@ class League:
         self.store.commit_phase(phase=phase, generation=generation, role=role, snapshot=snap, agent_steps=steps,
                                 train_s=train_s, evaluate_s=evaluate_s, matches=matches, decay=c.payoff_decay,
                                 elo_k=c.elo_k)
-        line = ", ".join(f"{m['ego'] if role == 'attacker' else m['attacker']}: {m['successes']}/{m['drives']}"
-                         for m in matches)
+        line = ", ".join(f"{m['ego']} vs {m['attacker']}: {m['successes']}/{m['drives']}" for m in matches)
         print(f"phase {phase} committed: {snap.name} ({train_s:.0f} s training, {evaluate_s:.0f} s evaluation); "
               f"attack successes {line}")
 
@@ -156,6 +156,7 @@ class League:
         seed = phase_seed(c.seed, phase)
         previous = self.latest_snapshot(role)
         view_args = dict(base_env=c.env, scripted_sigma=c.scripted_sigma, root=str(self.run_dir))
+        th.set_num_threads(1)  # small MLPs: one thread is faster (egos.train) and leaves cores to the actors
         with tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
             if self.pool is not None:
                 model = self.pool.make_learner(role, opponents, view_args, _ppo_kwargs(ppo, seed, self.run_dir / "tensorboard"),
