@@ -19,6 +19,8 @@ import argparse
 import json
 import time
 
+import torch as th
+
 from arena.config import EnvConfig
 from egos.marl import SharedPPO
 from league.config import LEAGUE_OBSERVATION
@@ -62,6 +64,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--rounds", type=int, default=3, help="evaluation rounds; the best of each counts")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    th.set_num_threads(1)  # as the league and egos.train do (each actor too)
     result = {"eval_in_process_eps": 0.0, "eval_1_actor_eps": 0.0, "eval_2_actor_eps": 0.0}
     for _ in range(args.rounds):
         result["eval_in_process_eps"] = max(result["eval_in_process_eps"], evaluation_in_process(args.episodes))

@@ -48,7 +48,7 @@ def outcome_breakdown(ax, records: pd.DataFrame, by: str) -> None:
         left += shares[outcome].to_numpy()
     ax.set_xlim(0, 1)
     ax.set_xlabel("share of drives")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.set_title(f"outcomes by {by}")
 
 

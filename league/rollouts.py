@@ -22,6 +22,7 @@ otherwise a local Ray starts with this machine's cores.
 """
 from __future__ import annotations
 
+import logging
 import os
 import time
 from typing import Callable
@@ -112,10 +113,11 @@ class WorkerPool:
     def __init__(self, n: int, *, address: str | None = None) -> None:
         ray = _ray()
         if not ray.is_initialized():
+            quiet = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
             if address:
-                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+                ray.init(address=address, **quiet)
             else:
-                ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+                ray.init(num_cpus=os.cpu_count(), **quiet)
         actor = ray.remote(num_cpus=1, max_restarts=-1, max_task_retries=0)(_Worker)
         self.workers = [actor.remote(i) for i in range(n)]
         self.restarts = [0] * n  # faults seen per worker (each one a resubmitted unit)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Open the analysis notebooks (notebooks/) in JupyterLab, installing it into .venv on first use.
+# Options go to jupyter-lab, e.g. --no-browser --port 8899 (and --allow-root when run as root).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ ! -x .venv/bin/jupyter-lab ]; then

@@ -145,6 +145,7 @@ def test_a_two_generation_league_completes_consistently(tiny_run):
         mine = records[(records.policy == m["ego"]) & (records.attacker == m["attacker"]) & (records.phase == m["phase"])]
         assert int(mine.attack_success.sum()) == m["successes"] and len(mine) == m["drives"]
     assert (tiny_run / "checkpoints" / "attacker@g1" / "meta.json").is_file()
+    assert list((tiny_run / "tensorboard").glob("ego@g1_*/events.out.tfevents.*"))  # TensorBoard per phase
     meta = json.loads((tiny_run / "checkpoints" / "attacker@g1" / "meta.json").read_text())
     assert meta["role"] == "attacker" and meta["action_space"]["n"] == 9
     store.close()
