@@ -126,8 +126,8 @@ class IntersectionEnv(ParallelEnv):
             unknown = sorted(set(self._attacker_attacks) - set(registry.attack_names()))
             if unknown:
                 raise ConfigError(f"attackers.attacks: unknown CAM attack {unknown[0]!r}; known: {registry.attack_names()}")
-        self.possible_agents = ego_ids(config.n_egos) + attacker_ids(n_attackers)
-        self.roles = {agent: ("attacker" if agent.startswith("attacker_") else "ego") for agent in self.possible_agents}
+        self.roles = {**{a: "ego" for a in ego_ids(config.n_egos)}, **{a: "attacker" for a in attacker_ids(n_attackers)}}
+        self.possible_agents = list(self.roles)
         self.agents: list[str] = []
         scales = dict(speed_scale_mps=self.scenario.speed_limit_mps,
                       position_scale_m=config.observation.position_scale_m or self.scenario.approach_length_m,

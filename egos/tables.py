@@ -85,7 +85,8 @@ def draw_heatmap(ax, means: pd.DataFrame, title: str, halves: pd.DataFrame | Non
     image = ax.imshow(values, cmap=cmap, aspect="auto", vmin=vmin, vmax=vmax)
     ax.set_xticks(range(len(means.columns)), means.columns, rotation=30, ha="right")
     ax.set_yticks(range(len(means.index)), means.index)
-    low, high = np.nanmin(values) if np.isfinite(values).any() else 0.0, np.nanmax(values) if np.isfinite(values).any() else 1.0
+    finite = values[np.isfinite(values)]
+    low, high = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
     for (i, j), value in np.ndenumerate(values):
         if not math.isnan(value):
             label = f"{value:.2f}" if halves is None else f"{value:.2f}\n±{halves.iloc[i, j]:.2f}"

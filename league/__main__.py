@@ -24,24 +24,21 @@ from egos.checkpoint import CheckpointError, read_meta
 from league.config import LEAGUE_OBSERVATION, LeagueConfig, load_league_config
 from league.matches import LEAGUE_COLUMNS, check_spec, play_match
 from league.players import scripted_name
-from league.store import LeagueStore, StoreError
+from league.store import EXECUTION_KEYS, LeagueStore, StoreError
 from league.status import status_text
 
 
 def _train(args) -> Path:
+    execution = {key: getattr(args, key) for key in EXECUTION_KEYS}  # how it runs, not what it computes
     if args.resume:
         run_dir = Path(args.resume)
         store = LeagueStore(run_dir)  # refuses a directory that is not a run
-        config = config_from_dict(LeagueConfig, store.config())
+        stored = store.config()
         store.close()
+        config = config_from_dict(LeagueConfig, {**stored, **{k: v for k, v in execution.items() if v is not None}})
     else:
-        config = load_league_config(args.config, {"workers": args.workers, "ray_address": args.ray_address})
+        config = load_league_config(args.config, execution)
         run_dir = Path(args.out) / f"league-{time.strftime('%Y%m%d-%H%M%S')}"
-    if args.resume and (args.workers is not None or args.ray_address is not None):
-        import dataclasses
-
-        config = dataclasses.replace(config, **{k: v for k, v in (("workers", args.workers),
-                                                                  ("ray_address", args.ray_address)) if v is not None})
     from league.rollouts import open_pool
     from league.run import League
 

@@ -14,6 +14,7 @@ code as the in-process loop.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from pathlib import Path
 from typing import Callable
@@ -24,7 +25,6 @@ from pettingzoo import ParallelEnv
 import arena
 from arena import registry
 from arena.config import EnvConfig, config_to_dict
-from arena.records import episode_records
 from egos.checkpoint import CheckpointError, LearnedEgo
 from egos.policies import POLICIES, make_policy
 from egos.evaluate import run_drive_tests
@@ -89,19 +89,27 @@ class JointPolicy:
         return actions
 
 
+@contextlib.contextmanager
+def match_env(ego_spec: str, attacker_spec: str, *, base_env: EnvConfig, scripted_sigma: float,
+              root: str | Path = "."):
+    """The pair's env and its joint policy, as ``with match_env(...) as (env, policy)``; the env
+    (and so its SUMO) is closed on leaving, so a caller reads what it needs inside."""
+    settings = match_settings(base_env, attacker_spec, scripted_sigma)
+    env = arena.parallel_env(config=arena.make_config(**settings))
+    try:
+        ego = ego_policy(ego_spec, env, root)
+        yield env, JointPolicy(env, {"ego": ego, "attacker": attacker_policy(attacker_spec, env, root)})
+    finally:
+        env.close()
+
+
 def play_match(ego_spec: str, attacker_spec: str, seeds: list[int], *, base_env: EnvConfig, scripted_sigma: float,
                root: str | Path = ".", ego_name: str | None = None, attacker_name: str | None = None,
                run: str = "league") -> list[dict]:
     """Drive ``seeds`` episodes of the pair; one record per ego drive (``arena.records`` columns plus
     ``attacker`` and ``attack_success``)."""
-    settings = match_settings(base_env, attacker_spec, scripted_sigma)
-    env = arena.parallel_env(config=arena.make_config(**settings))
-    try:
-        ego = ego_policy(ego_spec, env, root)
-        policy = JointPolicy(env, {"ego": ego, "attacker": attacker_policy(attacker_spec, env, root)})
+    with match_env(ego_spec, attacker_spec, base_env=base_env, scripted_sigma=scripted_sigma, root=root) as (env, policy):
         rows = run_drive_tests(env, policy, seeds, run=run)
-    finally:
-        env.close()
     side = "adversary" if scripted_name(attacker_spec) is not None else "attacker"
     for row in rows:
         row["policy"] = ego_name or ego_spec

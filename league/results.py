@@ -17,12 +17,11 @@ from pathlib import Path
 
 import pandas as pd
 
-import arena
 from arena.config import EnvConfig, config_from_dict
 from arena.records import read_records
 from egos.evaluate import run_drive_tests
 from league import payoff as payoff_table
-from league.matches import JointPolicy, attacker_policy, ego_policy, match_settings
+from league.matches import match_env
 from league.store import LeagueStore
 
 
@@ -75,18 +74,13 @@ class LeagueResults:
 
     def replay(self, *, ego: str, attacker: str, seed: int) -> Replay:
         specs = self.players.set_index("name").spec
-        env_config = config_from_dict(EnvConfig, self.config["env"])
-        settings = match_settings(env_config, specs[attacker], float(self.config["scripted_sigma"]))
-        env = arena.parallel_env(config=arena.make_config(**{**settings, "record_cams": True}))
-        try:
-            policy = JointPolicy(env, {"ego": ego_policy(specs[ego], env, self.run_dir),
-                                       "attacker": attacker_policy(specs[attacker], env, self.run_dir)})
+        base_env = config_from_dict(EnvConfig, {**self.config["env"], "record_cams": True})
+        with match_env(specs[ego], specs[attacker], base_env=base_env, scripted_sigma=float(self.config["scripted_sigma"]),
+                       root=self.run_dir) as (env, policy):
             rows = run_drive_tests(env, policy, [seed], run="replay")
             cams = pd.DataFrame(env.cam_log())
             collisions = pd.DataFrame(env.collisions())
             roles = {v.vehicle_id: v.role for v in env.population.vehicles}
-        finally:
-            env.close()
         return Replay(cams, collisions, roles, rows)
 
 

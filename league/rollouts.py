@@ -135,11 +135,12 @@ class WorkerPool:
             ray.kill(w)
         self.workers = []
 
-    def run(self, units: list[tuple[str, tuple]], on_done: Callable | None = None) -> list:
-        """Run ``units`` (method name, args) over the actors; results in unit order.
+    def run(self, units: list[Callable], on_done: Callable | None = None) -> list:
+        """Run ``units`` over the actors; results in unit order.
 
-        Each idle actor takes the next unit; a unit whose actor died is resubmitted (to the same
-        actor once Ray has restarted it) until it completes."""
+        A unit is ``submit(actor, restarts) -> ObjectRef``: it calls one actor method, and may pass
+        on how often that actor was restarted. Each idle actor takes the next unit; a unit whose
+        actor died is resubmitted (to an actor Ray has brought back) until it completes."""
         ray = _ray()
         from ray.exceptions import ActorDiedError, ActorUnavailableError, RayActorError
 
@@ -150,9 +151,7 @@ class WorkerPool:
         while pending or running:
             while pending and idle:
                 unit, w = pending.pop(0), idle.pop(0)
-                method, args = units[unit]
-                running[getattr(self.workers[w], method).remote(*args, self.restarts[w]) if method == "collect"
-                        else getattr(self.workers[w], method).remote(*args)] = (unit, w)
+                running[units[unit](self.workers[w], self.restarts[w])] = (unit, w)
             done, _ = ray.wait(list(running), num_returns=1)
             unit, w = running.pop(done[0])
             try:
@@ -189,7 +188,8 @@ class WorkerPool:
             seeds = list(job["seeds"])
             chunk = max(1, min(EVAL_CHUNK_EPISODES, -(-len(seeds) // len(self.workers))))  # every actor gets work
             for i in range(0, len(seeds), chunk):
-                units.append(("play", ({**job, "seeds": seeds[i:i + chunk]},)))
+                part = {**job, "seeds": seeds[i:i + chunk]}
+                units.append(lambda actor, _restarts, part=part: actor.play.remote(part))
                 owner.append(m)
         remaining = [sum(1 for o in owner if o == m) for m in range(len(jobs))]
 
@@ -230,7 +230,10 @@ class RayPPO(SharedPPO):
         rollout_buffer.reset()
         callback.on_rollout_start()
         weights = ray.put({k: v.detach().cpu().numpy() for k, v in self.policy.state_dict().items()})
-        units = [("collect", (self.setup, weights, n_rollout_steps, self.gamma)) for _ in range(len(self.pool))]
+        def fragment(actor, restarts):  # the restart count reseeds a rebuilt actor's episodes
+            return actor.collect.remote(self.setup, weights, n_rollout_steps, self.gamma, restarts)
+
+        units = [fragment] * len(self.pool)
         columns, tails = [], []
         for fragment_columns, fragment_tails, infos in self.pool.run(units):
             columns += fragment_columns
