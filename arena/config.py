@@ -19,6 +19,7 @@ from arena.scenario import DEFAULT_SCENARIO
 from arena.sumo import BACKENDS
 
 OBSERVATION_EXTRA_FIELDS = ("heading", "signals", "present", "suspicion")
+OBSERVATION_FRAMES = ("junction", "ego")
 
 
 class ConfigError(ValueError):
@@ -70,8 +71,13 @@ class ObservationConfig:
     misbehaviour.defence="suspicion")."""
     position_scale_m: float | None = None
     """x and y are divided by this [m]; None means the scenario's approach length."""
+    frame: str = "junction"
+    """"junction": positions relative to the junction centre, headings absolute (eq. 2);
+    "ego": other vehicles relative to the ego in its heading frame (``arena.observation``)."""
 
     def __post_init__(self) -> None:
+        _require(self.frame in OBSERVATION_FRAMES, "observation.frame",
+                 f"must be one of {OBSERVATION_FRAMES}, got {self.frame!r}")
         _require(self.max_vehicles >= 0, "observation.max_vehicles", f"must be >= 0, got {self.max_vehicles}")
         _require(self.max_other_egos is None or self.max_other_egos >= 0, "observation.max_other_egos",
                  f"must be >= 0 or None, got {self.max_other_egos}")
@@ -93,6 +99,10 @@ class RewardConfig:
     collision: float = -100.0
     step: float = -1.0
     success: float = 100.0
+    near_miss: float = 0.0
+    """Not in eq. 4 (0 keeps it exact): added to every decision step's reward of an ego, times
+    the largest closeness c in [0, 1] it had that step to any vehicle (``arena.scoring``, ground
+    truth); negative values teach the margin that eq. 6's near-miss score asks for."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -47,7 +47,7 @@ from arena.junction import movement_edges, net_geometry
 from arena.observation import ObservationLayout
 from arena.population import Population, assign_adversaries, attacker_ids, ego_ids, sample_population
 from arena.scenario import load_scenario
-from arena.scoring import drive_test_score
+from arena.scoring import closeness, drive_test_score
 from arena.sumo import STEP_LENGTH_S, SumoSimulation
 
 EGO_SPEED_MODE = 0b100110  # bits 1, 2: respect accel/decel limits; bit 5: ignore right of way in the junction
@@ -72,6 +72,7 @@ class EgoTrack:
     last_row: np.ndarray | None = None  # last true (x, y, speed, heading, accel, signals)
     minima: dict = dataclasses.field(default_factory=dict)  # other id -> [min TTC, min gap]
     min_gap: float = math.inf  # [m], exact below GAP_EXACT_BELOW_M, a lower bound above it
+    step_closeness: float = 0.0  # largest closeness c to any vehicle since the last decision
 
     @property
     def active(self) -> bool:
@@ -268,6 +269,8 @@ class IntersectionEnv(ParallelEnv):
             speed = float(track.last_row[2])
             target = min(max(speed + ACTION_SPEED_SIGN[action] * self.config.delta_v_mps, 0.0), self.max_speed_mps)
             sumo.vehicle.setSpeed(agent, target)
+        for track in self._tracks.values():
+            track.step_closeness = 0.0
         for _ in range(self.steps_per_action):
             self._advance()
             if not any(self._track(a).active for a in self.agents):
@@ -293,6 +296,8 @@ class IntersectionEnv(ParallelEnv):
                 rewards[agent] = reward_cfg.success
             else:
                 rewards[agent] = reward_cfg.step
+            if reward_cfg.near_miss:
+                rewards[agent] += reward_cfg.near_miss * track.step_closeness
             terminations[agent] = done and track.outcome != "timeout"
             truncations[agent] = track.outcome == "timeout"
             infos[agent] = self._final_info(track) if done else {"role": self.roles[agent]}
@@ -572,10 +577,13 @@ class IntersectionEnv(ParallelEnv):
                 track.min_gap = low
         if exact.any():
             gaps, ttcs = gap.tolist(), ttc.tolist()
+            thresholds = self.config.near_miss
             for e, o in np.argwhere(exact).tolist():
-                minima = active_rows[e][0].minima.setdefault(ids[o], [math.inf, math.inf])
+                track = active_rows[e][0]
+                minima = track.minima.setdefault(ids[o], [math.inf, math.inf])
                 minima[0] = min(minima[0], ttcs[e][o])
                 minima[1] = min(minima[1], gaps[e][o])
+                track.step_closeness = max(track.step_closeness, closeness(ttcs[e][o], gaps[e][o], thresholds))
 
     def _track(self, agent: str):
         return self._tracks.get(agent) or self._attackers[agent]

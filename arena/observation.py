@@ -9,7 +9,18 @@ with fixed slot counts and zero-filled empty slots. The ego's own slot is its ow
 (it knows its own speed and position); every other slot comes from the latest CAM in the
 ego's neighbour table, i.e. a *claimed* state, which an adversary may have falsified.
 Distances for the sorting are from the ego to the claimed positions. Scaling: v by the
-speed limit, x and y (relative to the junction centre) by ``position_scale_m``.
+speed limit, x and y by ``position_scale_m``.
+
+Two frames for x, y and heading (``ObservationConfig.frame``):
+
+* "junction" (eq. 2 as written): every position relative to the junction centre, east and
+  north; headings absolute.
+* "ego": every other vehicle relative to the ego, in the ego's heading frame (x to its right,
+  y ahead), its heading relative to the ego's; the ego's own slot is its position relative to
+  the junction centre turned into the same frame (on the approach y is minus the distance
+  still to go) with its absolute heading, which tells the arm. A car ahead in the lane is
+  then (0, small y) from every arm alike, not a small difference of two absolute positions
+  (rear-end crashes on the approach were two thirds of a junction-frame PPO ego's collisions).
 With ``frame_stack`` k > 1 the last k frames are concatenated, oldest first; at reset the
 first frame fills every slot of the stack.
 """
@@ -46,6 +57,7 @@ class ObservationLayout:
         self.speed_scale = speed_scale_mps
         self.position_scale = position_scale_m
         self.centre = np.asarray(centre_xy, dtype=float)
+        self.ego_frame = config.frame == "ego"
 
     def describe(self) -> dict:
         """The layout as data (written into checkpoints later, so sizes can be checked)."""
@@ -53,6 +65,7 @@ class ObservationLayout:
             "fields_per_slot": list(self.field_names),
             "slots": {"self": 1, "other_egos": self.max_other_egos, "vehicles": self.config.max_vehicles},
             "frame_stack": self.config.frame_stack,
+            "frame": self.config.frame,
             "size": self.size,
             "speed_scale_mps": self.speed_scale,
             "position_scale_m": self.position_scale,
@@ -73,7 +86,7 @@ class ObservationLayout:
         """
         return _frame(own_cam, table, fresh_after_s, own_slot, is_agent_slot, suspicion, self.max_other_egos,
                       self.config.max_vehicles, self._codes, self.speed_scale, self.position_scale,
-                      self.centre[0], self.centre[1])
+                      self.centre[0], self.centre[1], self.ego_frame)
 
 
 # Field codes of the frame kernel, in the order ObservationLayout lists field names.
@@ -82,19 +95,23 @@ _CODE = {"v": 0, "x": 1, "y": 2, "heading_sin": 3, "heading_cos": 4, "signal_rig
 
 
 @njit(cache=True)
-def _encode(row, suspicion, codes, speed_scale, position_scale, cx, cy, out):
+def _encode(row, suspicion, codes, speed_scale, position_scale, ox, oy, rotation_deg, heading_offset_deg, out):
+    """One slot: position relative to (ox, oy) [m] turned into a frame whose y axis points along
+    SUMO angle ``rotation_deg`` (0 = north, clockwise), heading minus ``heading_offset_deg``."""
+    theta = math.radians(rotation_deg)
+    dx, dy = row[X] - ox, row[Y] - oy
     for k in range(len(codes)):
         code = codes[k]
         if code == 0:
             out[k] = row[SPEED] / speed_scale
         elif code == 1:
-            out[k] = (row[X] - cx) / position_scale
+            out[k] = (dx * math.cos(theta) - dy * math.sin(theta)) / position_scale
         elif code == 2:
-            out[k] = (row[Y] - cy) / position_scale
+            out[k] = (dx * math.sin(theta) + dy * math.cos(theta)) / position_scale
         elif code == 3:
-            out[k] = math.sin(math.radians(row[HEADING]))
+            out[k] = math.sin(math.radians(row[HEADING] - heading_offset_deg))
         elif code == 4:
-            out[k] = math.cos(math.radians(row[HEADING]))
+            out[k] = math.cos(math.radians(row[HEADING] - heading_offset_deg))
         elif code == 5:
             out[k] = 1.0 if (int(row[SIGNALS]) & SIGNAL_RIGHT) else 0.0
         elif code == 6:
@@ -107,11 +124,17 @@ def _encode(row, suspicion, codes, speed_scale, position_scale, cx, cy, out):
 
 @njit(cache=True)
 def _frame(own, table, fresh_after_s, own_slot, is_agent_slot, suspicion, max_other_egos, max_vehicles, codes,
-           speed_scale, position_scale, cx, cy):
+           speed_scale, position_scale, cx, cy, ego_frame):
     fields = len(codes)
     frame = np.zeros((1 + max_other_egos + max_vehicles, fields), dtype=np.float32)
     buffer = np.empty(fields)
-    _encode(own, 0.0, codes, speed_scale, position_scale, cx, cy, buffer)
+    # own slot relative to the centre; the ego frame turns it by the ego's heading
+    if ego_frame:
+        _encode(own, 0.0, codes, speed_scale, position_scale, cx, cy, own[HEADING], 0.0, buffer)
+        ox, oy, rotation, heading_offset = own[X], own[Y], own[HEADING], own[HEADING]
+    else:
+        _encode(own, 0.0, codes, speed_scale, position_scale, cx, cy, 0.0, 0.0, buffer)
+        ox, oy, rotation, heading_offset = cx, cy, 0.0, 0.0
     frame[0, :] = buffer
     n = len(table)
     distance = np.full(n, np.inf)
@@ -133,6 +156,6 @@ def _frame(own, table, fresh_after_s, own_slot, is_agent_slot, suspicion, max_ot
                 continue
             row = 1 + max_other_egos + vehicles_filled
             vehicles_filled += 1
-        _encode(table[s], suspicion[s], codes, speed_scale, position_scale, cx, cy, buffer)
+        _encode(table[s], suspicion[s], codes, speed_scale, position_scale, ox, oy, rotation, heading_offset, buffer)
         frame[row, :] = buffer
     return frame.reshape(-1)

@@ -19,7 +19,8 @@ receives, and uses the same action interface as any policy. Per ego and decision
    down; otherwise it speeds up.
 
 It needs the observation's extra fields "heading", "signals" and "present"
-(:data:`REQUIRED_OBSERVATION`) and frame_stack 1.
+(:data:`REQUIRED_OBSERVATION`) and frame_stack 1; it reads either frame of positions (an
+ego-frame observation is turned back into the junction frame first).
 """
 from __future__ import annotations
 
@@ -86,10 +87,31 @@ class CamTrustingEgo:
         self.stop_line_m = self.geometry.stop_line_distance(self.centre)
         self._routes = {(m.from_arm, m.turn): m.route_id for m in self.scenario.movements}
 
+        self.ego_frame = layout.get("frame", "junction") == "ego"
+
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        return {agent: self._decide(obs.reshape(-1, self.n_fields)) for agent, obs in observations.items()}
+        return {agent: self._decide(self._junction_frame(obs.reshape(-1, self.n_fields)))
+                for agent, obs in observations.items()}
 
     # -- reading the observation -------------------------------------------------------------------
+    def _junction_frame(self, slots: np.ndarray) -> np.ndarray:
+        """The slots in the junction frame: an ego-frame observation (``arena.observation``) turned
+        back with the ego's own absolute heading; empty slots stay zero."""
+        if not self.ego_frame:
+            return slots
+        f = self.field
+        out = slots.astype(float)
+        sin_t, cos_t = slots[0, f["heading_sin"]], slots[0, f["heading_cos"]]
+        x, y = slots[:, f["x"]], slots[:, f["y"]]
+        dx, dy = x * cos_t + y * sin_t, -x * sin_t + y * cos_t  # inverse of the ego-frame rotation
+        out[:, f["x"]], out[:, f["y"]] = dx + dx[0], dy + dy[0]  # others are offsets from the ego
+        out[0, f["x"]], out[0, f["y"]] = dx[0], dy[0]
+        hs, hc = slots[1:, f["heading_sin"]], slots[1:, f["heading_cos"]]
+        out[1:, f["heading_sin"]] = hs * cos_t + hc * sin_t
+        out[1:, f["heading_cos"]] = hc * cos_t - hs * sin_t
+        out[1:][slots[1:, f["present"]] < 0.5] = 0.0
+        return out
+
     def _seen(self, slot: np.ndarray) -> _Seen:
         f = self.field
         return _Seen(slot[f["x"]] * self.position_scale + self.centre[0],

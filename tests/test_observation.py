@@ -104,3 +104,69 @@ def test_observation_uses_claims_not_truth(make_env):
     lies = log["sender"] == "veh_0"
     offset = log["claimed_x"][lies] - log["true_x"][lies]
     assert np.any(np.isclose(offset, 30.0))
+
+
+def _expected_ego_frame(own: np.ndarray, other: np.ndarray, scale: float) -> tuple[float, float, float]:
+    """(x right of the ego, y ahead of it) [scaled] and relative heading [deg], by hand."""
+    theta = np.radians(own[3])  # SUMO angle: 0 north, clockwise
+    forward = np.array([np.sin(theta), np.cos(theta)])
+    right = np.array([np.cos(theta), -np.sin(theta)])
+    d = other[:2] - own[:2]
+    return float(d @ right) / scale, float(d @ forward) / scale, float(other[3] - own[3])
+
+
+def test_ego_frame_places_the_car_ahead_straight_ahead_from_every_arm(make_env):
+    """A leader in the ego's lane is (0, gap) in the ego frame whichever arm the ego is on, and
+    every other slot matches the hand-computed rotation of the true offset."""
+    scale = 50.0
+    for arm, route in (("S", "S_N"), ("W", "W_E"), ("N", "N_S"), ("E", "E_W")):
+        env = make_env(n_egos=1, observation={"frame": "ego", "position_scale_m": scale, "max_vehicles": 4,
+                                              "extra_fields": ["heading"]})
+        population = staged(("veh_0", "honest", route, WARMUP_S - 2.0), ("ego_0", "ego", route, WARMUP_S))
+        env.reset(seed=0, options={"population": population})
+        observations, *_ = env.step({"ego_0": 1})
+        ids, state = env.vehicle_states()
+        own, leader = state[list(ids).index("ego_0")], state[list(ids).index("veh_0")]
+        slots = decode(observations["ego_0"], 5)
+        x, y, relative_heading = _expected_ego_frame(own, leader, scale)
+        assert slots[1, 1:3] == pytest.approx([x, y], abs=1e-5)
+        assert abs(slots[1, 1]) < 0.02 and slots[1, 2] > 0.2, f"{arm}: the leader is not straight ahead"
+        assert slots[1, 3:5] == pytest.approx([np.sin(np.radians(relative_heading)),
+                                               np.cos(np.radians(relative_heading))], abs=1e-6)
+        # own slot: the position relative to the centre in the same frame, the absolute heading
+        centre = np.array([*env.scenario.centre_xy, 0.0, own[3]])
+        right_of_centre, ahead_of_centre, _ = _expected_ego_frame(centre, own, scale)
+        assert slots[0, 1:3] == pytest.approx([right_of_centre, ahead_of_centre], abs=1e-5)
+        # on the approach: the lane's offset to the right, minus the distance still to go
+        assert 0.0 < slots[0, 1] * scale < 2.0 and slots[0, 2] * scale < -100.0
+        assert slots[0, 3:5] == pytest.approx([np.sin(np.radians(own[3])), np.cos(np.radians(own[3]))], abs=1e-6)
+        env.close()
+
+
+def test_unknown_observation_frame_is_refused():
+    from arena.config import ConfigError, ObservationConfig
+
+    with pytest.raises(ConfigError, match="observation.frame"):
+        ObservationConfig(frame="world")
+
+
+def test_cam_trusting_ego_drives_the_same_in_either_frame(make_env):
+    """The ego frame is the junction frame turned: the CAM-trusting ego, which turns it back,
+    takes the same action in every state of a drive."""
+    from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
+
+    junction = make_env(n_egos=2, observation=dict(REQUIRED_OBSERVATION))
+    ego = make_env(n_egos=2, observation={**REQUIRED_OBSERVATION, "frame": "ego", "position_scale_m": 50.0},
+                   backend="traci")
+    rule_j, rule_e = CamTrustingEgo(junction), CamTrustingEgo(ego)
+    for seed in (0, 1):
+        obs_j, _ = junction.reset(seed=seed)
+        obs_e, _ = ego.reset(seed=seed)
+        decisions = 0
+        while junction.agents:
+            actions = rule_j.act(obs_j)
+            assert rule_e.act(obs_e) == actions
+            decisions += len(actions)
+            obs_j, *_ = junction.step(actions)
+            obs_e, *_ = ego.step(actions)
+        assert decisions > 40 and not ego.agents

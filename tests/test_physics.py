@@ -71,6 +71,27 @@ def test_staged_near_miss_scores_strictly_between_zero_and_one(make_env):
     assert rewards["ego_0"][-1] == 100.0  # it did leave the zone
 
 
+def test_near_miss_reward_term_charges_the_close_steps_only(make_env):
+    """reward.near_miss adds near_miss * c per decision step, c the step's largest closeness from
+    ground-truth TTC and gap: on the staged near miss the worst step is charged the drive's worst
+    closeness, steps far from the other car are not charged, and a lone crossing gets eq. 4's."""
+    plain = make_env(n_egos=1)
+    base, finals, _ = run_episode(plain, seed=0, population=NEAR_MISS)
+    plain.close()
+    shaped = make_env(n_egos=1, reward={"near_miss": -10.0})
+    rewards, shaped_finals, _ = run_episode(shaped, seed=0, population=NEAR_MISS)
+    info = shaped_finals["ego_0"]
+    assert info["outcome"] == finals["ego_0"]["outcome"] == "near_miss"
+    extra = np.array(rewards["ego_0"]) - np.array(base["ego_0"])
+    assert np.all(extra <= 0.0) and np.all(extra >= -10.0)
+    assert np.count_nonzero(extra) < len(extra) / 2, "steps far from the other car were charged"
+    thresholds = shaped.config.near_miss
+    worst = max(1.0 - info["min_ttc_s"] / thresholds.ttc_threshold_s, 1.0 - info["min_gap_m"] / thresholds.gap_threshold_m)
+    assert -extra.min() == pytest.approx(10.0 * min(worst, 1.0), abs=1e-6)
+    alone, _, _ = run_episode(shaped, seed=0, population=ALONE)
+    assert all(r == -1.0 for r in alone["ego_0"][:-1]) and alone["ego_0"][-1] == 100.0
+
+
 def test_near_miss_score_falls_with_closeness(make_env):
     """Ordering the staged offsets by how close the car came must order the scores the other way."""
     env = make_env(n_egos=1)
