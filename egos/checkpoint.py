@@ -6,7 +6,7 @@ A checkpoint here is a folder of two files, neither of which can:
 * ``weights.safetensors``: the policy's ``state_dict`` (tensors only; safetensors parses a JSON
   header and raw bytes, nothing else);
 * ``meta.json``: format version, algorithm, observation layout and size, action count, the
-  network architecture, the resolved config, package versions, the git revision, and the
+  network architecture (head sizes and the observation encoder as data, ``egos.extractors``), the resolved config, package versions, the git revision, and the
   SHA-256 of the weights file.
 
 Loading reads the JSON, checks the weights' SHA-256 against it (a truncated or tampered file is
@@ -30,9 +30,11 @@ import gymnasium
 import numpy as np
 import torch as th
 from safetensors import SafetensorError
-from safetensors.torch import load_file, save_file
+from safetensors.torch import load_model, save_model
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.dqn.policies import DQNPolicy
+
+from egos.extractors import extractor_kwargs, extractor_meta
 
 FORMAT_VERSION = 1
 POLICY_CLASSES = {"ppo": ActorCriticPolicy, "dqn": DQNPolicy}
@@ -77,14 +79,16 @@ def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, obs
     tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex}"
     tmp.mkdir(parents=True)
     try:
-        state = {k: v.detach().cpu().contiguous() for k, v in policy.state_dict().items()}
-        save_file(state, str(tmp / WEIGHTS))
+        # save_model writes a tensor that several modules share (SB3's shared features
+        # extractor) once; load_model restores every name that points at it
+        save_model(policy, str(tmp / WEIGHTS))
         meta = {
             "format_version": FORMAT_VERSION,
             "algorithm": algorithm,
             "observation": {"size": int(policy.observation_space.shape[0]), "layout": observation_layout},
             "action_space": {"type": "Discrete", "n": int(policy.action_space.n)},
             "net_arch": policy.net_arch,
+            "features_extractor": extractor_meta(policy),
             "config": config,
             "versions": versions(),
             "git_revision": git_revision(),
@@ -128,20 +132,22 @@ def load_policy(path: str | Path, *, observation_size: int | None = None) -> tup
                               f"the env gives {observation_size}")
     if _sha256(path / WEIGHTS) != meta.get("weights_sha256"):
         raise CheckpointError(f"{path / WEIGHTS}: SHA-256 does not match meta.json (truncated or tampered)")
-    try:
-        state = load_file(str(path / WEIGHTS))
-    except (SafetensorError, OSError, ValueError) as exc:
-        raise CheckpointError(f"{path / WEIGHTS}: not a safetensors file ({exc})") from None
     policy_class = POLICY_CLASSES.get(meta.get("algorithm"))
     if policy_class is None:
         raise CheckpointError(f"{path}: unknown algorithm {meta.get('algorithm')!r}; known: {sorted(POLICY_CLASSES)}")
-    policy = policy_class(
-        gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32),
-        gymnasium.spaces.Discrete(int(meta["action_space"]["n"])),
-        lr_schedule=lambda _: 0.0, net_arch=meta["net_arch"],
-    )
     try:
-        policy.load_state_dict(state, strict=True)
+        encoder = extractor_kwargs(meta.get("features_extractor"))
+        policy = policy_class(
+            gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32),
+            gymnasium.spaces.Discrete(int(meta["action_space"]["n"])),
+            lr_schedule=lambda _: 0.0, net_arch=meta["net_arch"], **encoder,
+        )
+    except (ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{path}: meta.json describes no architecture this code can build ({exc})") from None
+    try:
+        load_model(policy, str(path / WEIGHTS), strict=True)
+    except (SafetensorError, OSError) as exc:
+        raise CheckpointError(f"{path / WEIGHTS}: not a safetensors file ({exc})") from None
     except RuntimeError as exc:
         raise CheckpointError(f"{path}: weights do not fit the architecture in meta.json ({exc})") from None
     policy.set_training_mode(False)

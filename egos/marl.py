@@ -114,8 +114,8 @@ class ColumnCollector(EpisodeDriver):
         self._starts = {a: True for a in self._observations}
 
     def collect(self, policy, n_steps: int, gamma: float, device, *, on_transition: Callable | None = None,
-                on_step: Callable[[int], bool] | None = None):
-        """Fill every column with ``n_steps`` transitions.
+                on_step: Callable[[int], bool] | None = None, reward_scale: float = 1.0):
+        """Fill every column with ``n_steps`` transitions, rewards times ``reward_scale``.
 
         Returns (columns, tails) or None if ``on_step`` (called with the transitions recorded at
         each env step) asked to stop: a column is a list of (observation, action, reward, episode
@@ -140,7 +140,7 @@ class ColumnCollector(EpisodeDriver):
                 done = bool(terminations[agent] or truncations[agent])
                 reward = float(rewards[agent])
                 self._count(agent, reward, done, infos[agent])
-                learn_reward = reward
+                learn_reward = reward * reward_scale
                 if truncations[agent] and not terminations[agent]:  # a time limit: bootstrap (SB3 #633)
                     with th.no_grad():
                         tail_value = policy.predict_values(obs_as_tensor(new_obs[agent][None], device))
@@ -186,11 +186,13 @@ class SharedPPO(PPO):
         on_transition: called with (agent, observation, action, reward, done) for every transition
             that enters the buffer (for tests and diagnostics).
         n_slots: buffer columns (default: one per agent; a subclass that collects elsewhere may have more).
+        reward_scale: the buffer holds rewards times this (the episode log keeps them unscaled).
         **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per agent).
     """
 
     def __init__(self, parallel_env, *, episode_seed: int = 0, on_transition: Callable | None = None,
-                 policy: str = "MlpPolicy", n_slots: int | None = None, **ppo_kwargs) -> None:
+                 policy: str = "MlpPolicy", n_slots: int | None = None, reward_scale: float = 1.0,
+                 **ppo_kwargs) -> None:
         agents = list(parallel_env.possible_agents)
         observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(n_slots or len(agents), observation_space, action_space),
@@ -199,6 +201,7 @@ class SharedPPO(PPO):
         self.collector = ColumnCollector(parallel_env, episode_seed)
         self.collector.ep_info_buffer = self.ep_info_buffer
         self.on_transition = on_transition
+        self.reward_scale = reward_scale
 
     def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         self.policy.set_training_mode(False)
@@ -212,7 +215,8 @@ class SharedPPO(PPO):
 
         self.collector.ep_info_buffer = self.ep_info_buffer  # SB3 creates the buffer in learn()
         collected = self.collector.collect(self.policy, n_rollout_steps, self.gamma, self.device,
-                                           on_transition=self.on_transition, on_step=on_step)
+                                           on_transition=self.on_transition, on_step=on_step,
+                                           reward_scale=self.reward_scale)
         if collected is None:
             return False
         fill_rollout_buffer(rollout_buffer, self.policy, *collected, self.device)

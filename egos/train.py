@@ -19,6 +19,7 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
@@ -26,7 +27,10 @@ from tqdm import tqdm
 import arena
 from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
 from egos.checkpoint import save_checkpoint
+from egos.extractors import EXTRACTORS, policy_kwargs
 from egos.marl import SharedDQN, SharedPPO
+from egos.policies import make_policy
+from egos.pretrain import PretrainConfig, clone, collect_demonstrations
 
 ALGORITHMS = ("ppo", "dqn")
 
@@ -44,9 +48,20 @@ class PPOConfig:
     ent_coef: float = 0.01
     clip_range: float = 0.2
     net_arch: tuple[int, ...] = (64, 64)
+    extractor: str = "flat"
+    """Observation encoder (``egos.extractors``): "flat" (the vector into the MLP) or "slot_set"
+    (each vehicle slot through one shared network, max-pooled; needs the "present" field)."""
+    extractor_hidden: tuple[int, ...] = (64, 64)
+    """Hidden sizes of the "slot_set" encoder's per-slot and own-slot networks."""
+    reward_scale: float = 1.0
+    """The learner sees rewards times this (episode returns are logged unscaled). Eq. 4's
+    +-100 give value losses of ~1e3 whose gradients swamp the policy's under SB3's global
+    gradient-norm clip; 0.01 brings them to ~0.1 (measured: approx_kl 0.001 -> 0.01)."""
 
     def __post_init__(self) -> None:
         _require(self.n_steps > 1, "ppo.n_steps", f"must be > 1, got {self.n_steps}")
+        _require(self.extractor in EXTRACTORS, "ppo.extractor", f"must be one of {EXTRACTORS}, got {self.extractor!r}")
+        _require(self.reward_scale > 0, "ppo.reward_scale", f"must be positive, got {self.reward_scale}")
         _require(self.batch_size > 1, "ppo.batch_size", f"must be > 1, got {self.batch_size}")
         _require(0 < self.gamma <= 1, "ppo.gamma", f"must be in (0, 1], got {self.gamma}")
 
@@ -85,11 +100,15 @@ class TrainConfig:
     env: EnvConfig = EnvConfig()
     ppo: PPOConfig = PPOConfig()
     dqn: DQNConfig = DQNConfig()
+    pretrain: PretrainConfig = PretrainConfig()
+    """Behaviour cloning of a teacher ego before PPO (``egos.pretrain``); off by default."""
 
     def __post_init__(self) -> None:
         _require(self.algorithm in ALGORITHMS, "algorithm", f"must be one of {ALGORITHMS}, got {self.algorithm!r}")
         _require(self.budget > 0, "budget", f"must be positive, got {self.budget}")
         _require(self.checkpoint_every > 0, "checkpoint_every", f"must be positive, got {self.checkpoint_every}")
+        _require(self.pretrain.teacher is None or self.algorithm == "ppo", "pretrain.teacher",
+                 "behaviour cloning warm-starts PPO's actor-critic; DQN has none")
 
 
 def load_config(path: str | Path | None, overrides: dict) -> TrainConfig:
@@ -129,15 +148,40 @@ def make_model(config: TrainConfig, env, tensorboard: Path):
     common = {"seed": config.seed, "episode_seed": config.seed, "tensorboard_log": str(tensorboard), "verbose": 0}
     if config.algorithm == "ppo":
         p = config.ppo
+        if p.extractor == "slot_set" and "present" not in config.env.observation.extra_fields:
+            raise ConfigError('ppo.extractor: "slot_set" needs "present" in env.observation.extra_fields')
         return SharedPPO(env, n_steps=p.n_steps, batch_size=p.batch_size, n_epochs=p.n_epochs,
                          learning_rate=p.learning_rate, gamma=p.gamma, gae_lambda=p.gae_lambda, ent_coef=p.ent_coef,
-                         clip_range=p.clip_range, policy_kwargs={"net_arch": list(p.net_arch)}, **common)
+                         clip_range=p.clip_range, reward_scale=p.reward_scale,
+                         policy_kwargs=policy_kwargs(p.net_arch, p.extractor, env.layout.describe(), p.extractor_hidden),
+                         **common)
     d = config.dqn
     return SharedDQN(env, learning_rate=d.learning_rate, buffer_size=d.buffer_size, learning_starts=d.learning_starts,
                      batch_size=d.batch_size, train_freq=d.train_freq, gradient_steps=d.gradient_steps,
                      target_update_interval=d.target_update_interval, exploration_fraction=d.exploration_fraction,
                      exploration_final_eps=d.exploration_final_eps, gamma=d.gamma,
                      policy_kwargs={"net_arch": list(d.net_arch)}, **common)
+
+
+def warm_start(model, env, config: TrainConfig, run_dir: Path) -> dict:
+    """Clone ``config.pretrain.teacher`` into the model's policy (``egos.pretrain``); writes and
+    returns the summary (``pretrain.json``: teacher outcomes, losses, agreement, seconds)."""
+    p = config.pretrain
+    try:
+        teacher = make_policy(p.teacher, env, np.random.default_rng(config.seed))
+    except ValueError as exc:
+        raise ConfigError(f"pretrain.teacher: {exc}") from None
+    start = time.time()
+    with tqdm(total=p.episodes, desc=f"demonstrations ({p.teacher})", unit="episode") as bar:
+        demos = collect_demonstrations(env, teacher, p.episodes, rng=np.random.default_rng([config.seed, 1]),
+                                       gamma=config.ppo.gamma, reward_scale=config.ppo.reward_scale, progress=bar)
+    stats = clone(model.policy, demos, p, seed=config.seed)
+    summary = {"teacher": p.teacher, "episodes": p.episodes, "transitions": len(demos.actions),
+               "teacher_outcomes": demos.outcomes, **stats, "seconds": round(time.time() - start, 1)}
+    (run_dir / "pretrain.json").write_text(json.dumps(summary, indent=2))
+    print(f"behaviour cloning of {p.teacher}: {len(demos.actions)} transitions, agreement "
+          f"{stats['agreement']:.3f}, value loss {stats['value_loss']:.4f} ({summary['seconds']} s)")
+    return summary
 
 
 def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
@@ -153,6 +197,8 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
     env = arena.parallel_env(config=config.env)
     try:
         model = make_model(config, env, run_dir / "tensorboard")
+        if config.pretrain.teacher is not None:
+            warm_start(model, env, config, run_dir)
 
         def save(steps: int) -> None:
             path = save_checkpoint(model.policy, checkpoints / f"step-{steps:09d}", algorithm=config.algorithm,

@@ -80,7 +80,8 @@ class _Worker:
             self._phase_key = key
         self._policy.load_state_dict({k: th.as_tensor(v) for k, v in weights.items()})
         self._policy.set_training_mode(False)
-        columns, tails = self._collector.collect(self._policy, n_steps, gamma, "cpu")
+        columns, tails = self._collector.collect(self._policy, n_steps, gamma, "cpu",
+                                                 reward_scale=setup["reward_scale"])
         infos = list(self._collector.ep_info_buffer)
         self._collector.ep_info_buffer.clear()
         plain = [[(o, a, r, s, float(v), float(lp)) for o, a, r, s, v, lp in column] for column in columns]
@@ -215,14 +216,14 @@ class RayPPO(SharedPPO):
         from league.matches import RoleView
 
         seed = int(ppo_kwargs.pop("seed"))
-        # a local view only for the spaces and layout (its SUMO never starts)
+        # a local view only for the spaces (its SUMO never starts)
         probe = RoleView(role, opponents, seed=seed, **view_args)
-        self.observation_layout = probe.layout
         super().__init__(probe, episode_seed=seed, n_slots=len(pool) * len(probe.possible_agents), seed=seed,
                          **ppo_kwargs)
         self.pool = pool
         self.setup = {"key": (role, seed, id(self)), "role": role, "opponents": opponents, "view_args": view_args,
-                      "seed": seed, "policy_kwargs": dict(ppo_kwargs.get("policy_kwargs") or {})}
+                      "seed": seed, "policy_kwargs": dict(ppo_kwargs.get("policy_kwargs") or {}),
+                      "reward_scale": float(ppo_kwargs.get("reward_scale", 1.0))}
 
     def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
         ray = _ray()

@@ -36,6 +36,7 @@ from tqdm import tqdm
 from arena.config import config_to_dict
 from arena.records import write_records
 from egos.checkpoint import load_policy, save_checkpoint
+from egos.extractors import policy_kwargs
 from egos.marl import SharedPPO
 from league import payoff as payoff_table
 from league.config import LeagueConfig
@@ -73,10 +74,12 @@ class _Progress(BaseCallback):
         return True
 
 
-def _ppo_kwargs(ppo, seed: int, tensorboard: Path) -> dict:
+def _ppo_kwargs(ppo, seed: int, tensorboard: Path, layout: dict) -> dict:
     return dict(n_steps=ppo.n_steps, batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, learning_rate=ppo.learning_rate,
                 gamma=ppo.gamma, gae_lambda=ppo.gae_lambda, ent_coef=ppo.ent_coef, clip_range=ppo.clip_range,
-                policy_kwargs={"net_arch": list(ppo.net_arch)}, seed=seed, tensorboard_log=str(tensorboard), verbose=0)
+                reward_scale=ppo.reward_scale,
+                policy_kwargs=policy_kwargs(ppo.net_arch, ppo.extractor, layout, ppo.extractor_hidden),
+                seed=seed, tensorboard_log=str(tensorboard), verbose=0)
 
 
 class League:
@@ -157,13 +160,15 @@ class League:
         previous = self.latest_snapshot(role)
         view_args = dict(base_env=c.env, scripted_sigma=c.scripted_sigma, root=str(self.run_dir))
         th.set_num_threads(1)  # small MLPs: one thread is faster (egos.train) and leaves cores to the actors
+        view = RoleView(role, opponents, seed=seed, **view_args)  # its SUMO starts only if it drives here
+        layout = view.layout
+        kwargs = _ppo_kwargs(ppo, seed, self.run_dir / "tensorboard", layout)
         with tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
             if self.pool is not None:
-                model = self.pool.make_learner(role, opponents, view_args, _ppo_kwargs(ppo, seed, self.run_dir / "tensorboard"),
-                                               seed=seed)
+                view.close()
+                model = self.pool.make_learner(role, opponents, view_args, kwargs, seed=seed)
             else:
-                view = RoleView(role, opponents, seed=seed, **view_args)
-                model = SharedPPO(view, episode_seed=seed, **_ppo_kwargs(ppo, seed, self.run_dir / "tensorboard"))
+                model = SharedPPO(view, episode_seed=seed, **kwargs)
             try:
                 if previous is not None:
                     policy, _ = load_policy(self.run_dir / previous.spec)
@@ -171,7 +176,6 @@ class League:
                 model.learn(total_timesteps=steps, callback=_Progress(bar), tb_log_name=snap.name)
             finally:
                 model.parallel_env.close()
-        layout = model.observation_layout if self.pool is not None else view.layout
         save_checkpoint(model.policy, self.run_dir / snap.spec, algorithm="ppo", observation_layout=layout,
                         config=json.loads(json.dumps(config_to_dict(c))),
                         extra={"role": role, "name": snap.name, "agent_steps": int(model.num_timesteps),

@@ -218,3 +218,50 @@ def test_sumo_driver_baseline_never_crashes_in_honest_traffic(make_env):
         while env.agents:
             observations, _, terminations, _, infos = env.step(policy.act(observations))
             assert not any(infos[a].get("outcome") == "collision" for a in infos if terminations[a])
+
+
+def test_demonstrations_carry_the_teachers_actions_and_discounted_returns(make_env):
+    from egos.pretrain import collect_demonstrations
+    from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
+
+    env = make_env(n_egos=1, observation=dict(REQUIRED_OBSERVATION))
+    teacher = CamTrustingEgo(env)
+    demos = collect_demonstrations(env, teacher, 2, rng=np.random.default_rng(3), gamma=0.9, reward_scale=0.01)
+    assert sum(demos.outcomes.values()) == 2
+    # replay the same two episodes: the same seeds give the same drives, action for action
+    seeds = np.random.default_rng(3).integers(0, 2**31 - 1, size=2)
+    expected_obs, expected_actions, expected_returns = [], [], []
+    for seed in seeds:
+        obs, _ = env.reset(seed=int(seed))
+        drive = []
+        while env.agents:
+            action = teacher.act(obs)
+            next_obs, rewards, *_ = env.step(action)
+            drive.append((obs["ego_0"], action["ego_0"], rewards["ego_0"] * 0.01))
+            obs = next_obs
+        tail = 0.0
+        for o, a, r in reversed(drive):
+            tail = r + 0.9 * tail
+            expected_obs.append(o)
+            expected_actions.append(a)
+            expected_returns.append(tail)
+    assert np.array_equal(demos.observations, np.array(expected_obs, dtype=np.float32))
+    assert list(demos.actions) == expected_actions
+    assert demos.returns == pytest.approx(expected_returns, abs=1e-6)
+    assert set(demos.actions) >= {0, 2}, "the teacher never braked: a weak demonstration"
+
+
+def test_behaviour_cloning_makes_the_policy_agree_with_its_teacher(tmp_path):
+    config = load_config(None, {"budget": 64, "checkpoint_every": 64, "ppo.n_steps": 32, "ppo.batch_size": 32,
+                                "ppo.n_epochs": 1, "ppo.reward_scale": 0.01, "pretrain.teacher": "cam_trusting",
+                                "pretrain.episodes": 6, "pretrain.epochs": 20,
+                                "env.observation": {"extra_fields": ["heading", "signals", "present"]}})
+    run_dir = train(config, tmp_path)
+    summary = json.loads((run_dir / "pretrain.json").read_text())
+    assert summary["teacher"] == "cam_trusting" and summary["transitions"] > 300
+    assert summary["agreement"] > 0.8  # an untrained policy agrees on about a third
+
+    with pytest.raises(arena.ConfigError, match="pretrain.teacher"):  # the teacher must be able to drive this env
+        train(load_config(None, {"budget": 64, "pretrain.teacher": "cam_trusting", "pretrain.episodes": 1}), tmp_path)
+    with pytest.raises(arena.ConfigError, match="pretrain.teacher"):
+        load_config(None, {"algorithm": "dqn", "pretrain.teacher": "cam_trusting"})

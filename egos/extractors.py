@@ -1,0 +1,119 @@
+"""A permutation-invariant encoder of the slotted observation (a Deep Sets feature extractor).
+
+The observation lists other vehicles nearest first, so the same car moves from slot to slot as
+traffic moves, and a flat MLP has to learn "brake for the car ahead" once per slot. This
+extractor reads the observation as a set instead (Zaheer et al. 2017, "Deep Sets"; the same
+idea as the ego-attention of Leurent & Mercat 2019 for intersections):
+
+* the ego's own slot, over the stacked frames, goes through an MLP (``own``);
+* every other slot of every frame becomes one element: its fields, a one-hot of its frame
+  (with ``frame_stack`` > 1), a flag for "another ego", and the ego's own newest slot, so each
+  element is judged relative to the ego; one shared MLP (``phi``) maps each element, and a max
+  over the *present* elements (the layout's "present" field; empty slots are left out) pools
+  them;
+* the features are ``[own, pooled]``; SB3's policy and value heads (``net_arch``) follow.
+
+It needs the "present" field in the observation (``extra_fields``). Everything it is built
+from is plain data (:meth:`SlotSetExtractor.spec_of`), which checkpoints store, so a checkpoint
+rebuilds it without unpickling anything.
+"""
+from __future__ import annotations
+
+import gymnasium
+import torch as th
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+EXTRACTORS = ("flat", "slot_set")
+"""Names of the observation encoders: "flat" is SB3's (the observation as one vector)."""
+
+
+def _mlp(sizes: list[int]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [nn.Linear(a, b), nn.ReLU()]
+    return nn.Sequential(*layers)
+
+
+class SlotSetExtractor(BaseFeaturesExtractor):
+    """See the module docstring.
+
+    Args:
+        observation_space: the flat observation Box of the layout below.
+        fields_per_slot: field names of one slot (the layout's ``fields_per_slot``).
+        slots: slots per frame (1 own + other egos + vehicles).
+        other_egos: how many of the slots after the own one hold other egos.
+        frame_stack: frames in the observation, oldest first.
+        hidden: sizes of the hidden layers of ``phi`` and ``own``; the last is each one's output.
+    """
+
+    def __init__(self, observation_space: gymnasium.spaces.Box, *, fields_per_slot: list[str], slots: int,
+                 other_egos: int, frame_stack: int, hidden: list[int] = (64, 64)) -> None:
+        if "present" not in fields_per_slot:
+            raise ValueError("slot_set extractor: the observation needs the 'present' field (extra_fields)")
+        fields = len(fields_per_slot)
+        if observation_space.shape[0] != fields * slots * frame_stack:
+            raise ValueError(f"slot_set extractor: {fields} fields x {slots} slots x {frame_stack} frames is not "
+                             f"the observation size {observation_space.shape[0]}")
+        hidden = list(hidden)
+        super().__init__(observation_space, features_dim=2 * hidden[-1])
+        self.fields, self.slots, self.frames, self.other_egos = fields, slots, frame_stack, other_egos
+        self.present = fields_per_slot.index("present")
+        element = fields + (frame_stack if frame_stack > 1 else 0) + 1 + fields
+        self.phi = _mlp([element, *hidden])
+        self.own = _mlp([fields * frame_stack, *hidden])
+        is_ego = th.zeros(slots - 1)
+        is_ego[:other_egos] = 1.0
+        frame_code = th.eye(frame_stack) if frame_stack > 1 else th.zeros(frame_stack, 0)
+        # constant per-element codes: (frames, slots - 1, codes)
+        codes = th.cat([frame_code[:, None, :].expand(frame_stack, slots - 1, frame_code.shape[1]),
+                        is_ego[None, :, None].expand(frame_stack, slots - 1, 1)], dim=2)
+        self.register_buffer("codes", codes, persistent=False)
+
+    @staticmethod
+    def spec_of(layout: dict, hidden: list[int] = (64, 64)) -> dict:
+        """The extractor's keyword arguments from an observation layout (``ObservationLayout.describe()``)."""
+        counts = layout["slots"]
+        return {"fields_per_slot": list(layout["fields_per_slot"]),
+                "slots": 1 + counts["other_egos"] + counts["vehicles"], "other_egos": counts["other_egos"],
+                "frame_stack": layout["frame_stack"], "hidden": list(hidden)}
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        batch = observations.shape[0]
+        grid = observations.reshape(batch, self.frames, self.slots, self.fields)
+        own = grid[:, :, 0, :]                                   # (B, K, F)
+        others = grid[:, :, 1:, :]                               # (B, K, S-1, F)
+        newest_own = own[:, -1:, None, :].expand(batch, self.frames, self.slots - 1, self.fields)
+        codes = self.codes.expand(batch, *self.codes.shape)
+        elements = self.phi(th.cat([others, codes, newest_own], dim=3))  # (B, K, S-1, H)
+        present = others[..., self.present:self.present + 1] > 0.5
+        pooled = th.where(present, elements, th.full_like(elements, -1e9)).amax(dim=(1, 2))
+        pooled = th.where(present.any(dim=2).any(dim=1), pooled, th.zeros_like(pooled))  # no one else: 0
+        return th.cat([self.own(own.reshape(batch, -1)), pooled], dim=1)
+
+
+def policy_kwargs(net_arch, extractor: str, layout: dict, hidden=(64, 64)) -> dict:
+    """SB3 ``policy_kwargs`` for an MLP head ``net_arch`` on the encoder ``extractor`` (see EXTRACTORS)."""
+    if extractor not in EXTRACTORS:
+        raise ValueError(f"extractor: must be one of {EXTRACTORS}, got {extractor!r}")
+    kwargs: dict = {"net_arch": list(net_arch)}
+    if extractor == "slot_set":
+        kwargs["features_extractor_class"] = SlotSetExtractor
+        kwargs["features_extractor_kwargs"] = SlotSetExtractor.spec_of(layout, hidden)
+    return kwargs
+
+
+def extractor_meta(policy) -> dict | None:
+    """The encoder of an SB3 policy as plain data for a checkpoint (None: SB3's flat one)."""
+    if getattr(policy, "features_extractor_class", None) is SlotSetExtractor:
+        return {"class": "slot_set", "kwargs": dict(policy.features_extractor_kwargs)}
+    return None
+
+
+def extractor_kwargs(meta: dict | None) -> dict:
+    """``policy_kwargs`` entries that rebuild the encoder a checkpoint's metadata names."""
+    if not meta:
+        return {}
+    if meta.get("class") != "slot_set":
+        raise ValueError(f"unknown feature extractor {meta.get('class')!r}; known: {EXTRACTORS}")
+    return {"features_extractor_class": SlotSetExtractor, "features_extractor_kwargs": dict(meta["kwargs"])}

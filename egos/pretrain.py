@@ -1,0 +1,128 @@
+"""Behaviour-cloning warm start: the PPO policy first imitates a teacher ego, then PPO improves it.
+
+Why: with the paper's actions (speed up, keep, slow down by ``delta_v_mps`` per decision),
+stopping behind a queue from the speed limit takes about nine "slow down" decisions in a row.
+A freshly initialised policy that brakes once and speeds up again gains nothing from that one
+brake, so PPO sees almost no advantage for braking and learns it slowly (measured: a flat MLP
+rear-ends standing queues in ~13 % of its drives after 300,000 agent steps). A teacher that
+already drives shows the learner those sequences.
+
+How (``TrainConfig.pretrain``):
+
+1. :func:`collect_demonstrations` drives ``episodes`` episodes of the *learner's own env* with
+   the teacher (any ``egos.policies`` name that drives this env, e.g. "cam_trusting", or a
+   checkpoint), on seeds drawn from the run's seed (a stream of its own), and keeps every ego transition's observation,
+   the teacher's action, and the discounted return of the rest of that ego's drive (eq. 4's
+   rewards times ``reward_scale``, as the learner sees them; a drive cut by the time limit counts
+   as ended there).
+2. :func:`clone` fits the actor-critic on them: cross-entropy of the policy's action
+   distribution against the teacher's action, plus ``value_coef`` times the squared error of
+   the value head against the returns, for ``epochs`` passes in minibatches.
+
+PPO then starts from these weights: its rollouts are the cloned policy's own (sampled) drives,
+its critic starts from the teacher's returns instead of zero. Everything is seeded: the same
+config gives the same demonstrations and the same cloned weights.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch as th
+
+from arena.config import _require
+
+
+@dataclasses.dataclass(frozen=True)
+class PretrainConfig:
+    """Behaviour cloning before PPO (off when ``teacher`` is None)."""
+
+    teacher: str | None = None
+    """An ego policy name (``egos.policies``; it must drive the learner's env, so not "sumo_driver")
+    or a checkpoint folder; None: no warm start."""
+    episodes: int = 500
+    """Teacher episodes to learn from (each ~36 decisions per ego)."""
+    epochs: int = 5
+    """Passes over the demonstrations."""
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    value_coef: float = 0.5
+    """Weight of the value head's squared error against the demonstrations' returns."""
+
+    def __post_init__(self) -> None:
+        _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
+        _require(self.epochs >= 1, "pretrain.epochs", f"must be >= 1, got {self.epochs}")
+        _require(self.batch_size >= 1, "pretrain.batch_size", f"must be >= 1, got {self.batch_size}")
+        _require(self.learning_rate > 0, "pretrain.learning_rate", f"must be positive, got {self.learning_rate}")
+        _require(self.value_coef >= 0, "pretrain.value_coef", f"must be >= 0, got {self.value_coef}")
+
+
+@dataclasses.dataclass
+class Demonstrations:
+    observations: np.ndarray  # (n, observation size)
+    actions: np.ndarray       # (n,) the teacher's
+    returns: np.ndarray       # (n,) discounted, scaled returns of the rest of the drive
+    outcomes: dict            # outcome -> count over the teacher's drives
+
+
+def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Generator, gamma: float,
+                           reward_scale: float = 1.0, progress=None) -> Demonstrations:
+    """Drive ``episodes`` episodes of ``env`` with ``teacher`` (an object with ``act``), each reset
+    with a seed drawn from ``rng``; ``progress`` (a tqdm bar) advances once per episode."""
+    observations, actions, returns = [], [], []
+    outcomes: dict[str, int] = {}
+    for _ in range(episodes):
+        obs, _ = env.reset(seed=int(rng.integers(0, 2**31 - 1)))
+        drives: dict[str, list] = {a: [] for a in obs}
+        while env.agents:
+            chosen = teacher.act({a: obs[a] for a in env.agents})
+            next_obs, rewards, terminations, truncations, infos = env.step(chosen)
+            for agent, action in chosen.items():
+                drives[agent].append((obs[agent], action, float(rewards[agent]) * reward_scale))
+                if terminations[agent] or truncations[agent]:
+                    outcome = infos[agent].get("outcome", "unknown")
+                    outcomes[outcome] = outcomes.get(outcome, 0) + 1
+            obs = next_obs
+        for drive in drives.values():
+            tail = 0.0
+            for o, a, r in reversed(drive):
+                tail = r + gamma * tail
+                observations.append(o)
+                actions.append(a)
+                returns.append(tail)
+        if progress is not None:
+            progress.update(1)
+    return Demonstrations(np.asarray(observations, dtype=np.float32), np.asarray(actions, dtype=np.int64),
+                          np.asarray(returns, dtype=np.float32), outcomes)
+
+
+def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int) -> dict[str, float]:
+    """Fit an SB3 actor-critic ``policy`` to ``demos``; returns the last epoch's mean losses and the
+    share of demonstrations on which the policy's most probable action is the teacher's."""
+    generator = th.Generator().manual_seed(seed)
+    optimizer = th.optim.Adam(policy.parameters(), lr=config.learning_rate)
+    obs = th.as_tensor(demos.observations)
+    actions = th.as_tensor(demos.actions)
+    returns = th.as_tensor(demos.returns)
+    policy.set_training_mode(True)
+    stats = {}
+    for _ in range(config.epochs):
+        order = th.randperm(len(obs), generator=generator)
+        totals = {"policy_loss": 0.0, "value_loss": 0.0}
+        for start in range(0, len(obs), config.batch_size):
+            batch = order[start:start + config.batch_size]
+            values, log_prob, _ = policy.evaluate_actions(obs[batch], actions[batch])
+            policy_loss = -log_prob.mean()
+            value_loss = th.nn.functional.mse_loss(values.flatten(), returns[batch])
+            loss = policy_loss + config.value_coef * value_loss
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            totals["policy_loss"] += policy_loss.item() * len(batch)
+            totals["value_loss"] += value_loss.item() * len(batch)
+        stats = {k: v / len(obs) for k, v in totals.items()}
+    policy.set_training_mode(False)
+    with th.no_grad():
+        greedy = policy.get_distribution(obs).distribution.probs.argmax(dim=1)
+    stats["agreement"] = float((greedy == actions).float().mean())
+    return stats

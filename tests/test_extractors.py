@@ -1,0 +1,99 @@
+"""The slot-set encoder: blind to slot order and to empty slots, and rebuilt from a checkpoint."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch as th
+
+import arena
+from egos.checkpoint import CheckpointError, LearnedEgo, load_policy, save_checkpoint
+from egos.extractors import SlotSetExtractor, policy_kwargs
+from egos.marl import SharedPPO
+
+OBSERVATION = {"frame": "ego", "extra_fields": ["heading", "signals", "present"], "max_vehicles": 6}
+
+
+def _grid_from_env(frame_stack: int):
+    env = arena.parallel_env(n_egos=2, observation={**OBSERVATION, "frame_stack": frame_stack})
+    try:
+        observations, _ = env.reset(seed=2)
+        for _ in range(10):
+            observations, *_ = env.step({a: 1 for a in env.agents})
+        layout = env.layout.describe()
+        return np.stack([observations[a] for a in sorted(observations)]), layout, env.observation_space("ego_0")
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("frame_stack", [1, 2])
+def test_features_ignore_slot_order_and_empty_slots(frame_stack):
+    batch, layout, space = _grid_from_env(frame_stack)
+    th.manual_seed(0)
+    extractor = SlotSetExtractor(space, **SlotSetExtractor.spec_of(layout, [32, 16]))
+    spec = SlotSetExtractor.spec_of(layout)
+    fields, slots = len(spec["fields_per_slot"]), spec["slots"]
+    present = spec["fields_per_slot"].index("present")
+    grid = batch.reshape(len(batch), frame_stack, slots, fields)
+    assert grid[:, :, 1:, present].sum() > 0, "the staged scene has no other vehicles"
+    features = extractor(th.as_tensor(batch)).detach().numpy()
+    assert features.shape == (len(batch), 32)
+
+    shuffled = grid.copy()  # swap the vehicle slots around (the other-ego slot stays where it is)
+    order = 2 + np.random.default_rng(0).permutation(slots - 2)
+    shuffled[:, :, 2:, :] = grid[:, :, order, :]
+    again = extractor(th.as_tensor(shuffled.reshape(len(batch), -1))).detach().numpy()
+    assert again == pytest.approx(features, abs=1e-6)
+
+    junk = grid.copy()  # anything in an empty slot must not matter
+    empty = junk[..., present] == 0.0
+    assert empty.any(), "the staged scene has no empty slot"
+    junk[empty] = 7.0
+    junk[..., present][empty] = 0.0
+    with_junk = extractor(th.as_tensor(junk.reshape(len(batch), -1))).detach().numpy()
+    assert with_junk == pytest.approx(features, abs=1e-6)
+
+    moved = grid.copy()  # but a present vehicle does
+    first_vehicle = np.argwhere(grid[0, -1, 2:, present] > 0)[0, 0] + 2
+    moved[0, -1, first_vehicle, 1] += 0.5
+    changed = extractor(th.as_tensor(moved.reshape(len(batch), -1))).detach().numpy()
+    assert not np.allclose(changed[0], features[0])
+
+
+def test_slot_set_needs_the_present_field():
+    env = arena.parallel_env(n_egos=1, observation={"frame": "ego"})
+    try:
+        with pytest.raises(ValueError, match="present"):
+            SlotSetExtractor(env.observation_space("ego_0"), **SlotSetExtractor.spec_of(env.layout.describe()))
+    finally:
+        env.close()
+
+
+def test_slot_set_checkpoint_round_trip_gives_identical_actions(tmp_path):
+    env = arena.parallel_env(n_egos=2, observation=OBSERVATION)
+    try:
+        model = SharedPPO(env, n_steps=32, batch_size=32, n_epochs=1, seed=0, reward_scale=0.01,
+                          policy_kwargs=policy_kwargs([32], "slot_set", env.layout.describe(), [16, 16]))
+        model.learn(total_timesteps=64)
+        path = save_checkpoint(model.policy, tmp_path / "policy", algorithm="ppo",
+                               observation_layout=env.layout.describe(), config={"env": {"observation": OBSERVATION}})
+        observations, _ = env.reset(seed=5)
+        batch = np.stack([observations[a] for a in sorted(observations)])
+        actions, _ = model.policy.predict(batch, deterministic=True)
+        policy, meta = load_policy(path)
+        assert meta["features_extractor"]["class"] == "slot_set"
+        assert isinstance(policy.features_extractor, SlotSetExtractor)
+        assert np.array_equal(policy.predict(batch, deterministic=True)[0], actions)
+        ego = LearnedEgo(path, env=env)
+        assert ego.act({a: observations[a] for a in sorted(observations)}) == \
+            {a: int(x) for a, x in zip(sorted(observations), actions)}
+    finally:
+        env.close()
+    # a checkpoint naming an encoder this code does not have is one clear error
+    meta_path = path / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    meta["features_extractor"]["class"] = "transformer"
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="no architecture"):
+        load_policy(path)
