@@ -94,12 +94,13 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
 
 
 def format_cells(table) -> str:
-    header = (f"{'policy':<28} {'adversaries':<20} {'sigma':>5} {'drives':>6} {'collision':>13} {'near miss':>13} "
+    width = max([28, *(len(name) for name in table["policy"])])  # checkpoint names differ only at the end
+    header = (f"{'policy':<{width}} {'adversaries':<20} {'sigma':>5} {'drives':>6} {'collision':>13} {'near miss':>13} "
               f"{'success':>13} {'timeout':>13} {'mean DT':>15}")
     lines = [header, "-" * len(header)]
     for _, r in table.iterrows():
         rates = [f"{r[f'{o}_rate']:.3f}±{r[f'{o}_ci95']:.3f}" for o in ("collision", "near_miss", "success", "timeout")]
-        lines.append(f"{r['policy'][:28]:<28} {r['cell']:<20} {r['sigma']:>5.2f} {r['drives']:>6} "
+        lines.append(f"{r['policy']:<{width}} {r['cell']:<20} {r['sigma']:>5.2f} {r['drives']:>6} "
                      + " ".join(f"{c:>13}" for c in rates) + f" {r['mean_dt']:>8.3f}±{r['mean_dt_ci95']:.3f}")
     return "\n".join(lines)
 

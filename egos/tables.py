@@ -97,9 +97,10 @@ def draw_heatmap(ax, means: pd.DataFrame, title: str, halves: pd.DataFrame | Non
 
 
 def heatmap(means: pd.DataFrame, title: str, path: Path) -> None:
-    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * len(means.columns), 1.2 + 0.6 * len(means.index)))
+    # room on the left for the row labels (checkpoint names are long): about 0.07 in per character
+    label_in = 0.07 * max([8, *(len(str(row)) for row in means.index)])
+    fig, ax = plt.subplots(figsize=(1.6 + label_in + 1.3 * len(means.columns), 1.2 + 0.6 * len(means.index)))
     fig.colorbar(draw_heatmap(ax, means, title), ax=ax)
-    fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
