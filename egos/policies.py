@@ -8,12 +8,14 @@ Every policy maps a dict of observations (agent -> vector) to a dict of actions
 """
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
-from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
+from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, CamTrustingParams
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
 POLICIES = ("cam_trusting", "keep_speed", "random", "sumo_driver")
@@ -43,8 +45,18 @@ def check_policy(name: str) -> None:
         raise ValueError(f"policy: unknown ego policy {name!r}; choose from {list(POLICIES)} or a checkpoint folder")
 
 
-def make_policy(name: str, env, rng: np.random.Generator):
+def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, float] | None = None):
+    """The policy ``name`` for ``env``; ``params`` (only for "cam_trusting") are
+    :class:`CamTrustingParams` fields, e.g. {"margin_s": 3.0}."""
     check_policy(name)
+    if params and name != "cam_trusting":
+        raise ValueError(f"policy: {name} takes no parameters, got {sorted(params)}")
+    if name == "cam_trusting" and params:
+        known = {f.name for f in dataclasses.fields(CamTrustingParams)}
+        unknown = sorted(set(params) - known)
+        if unknown:
+            raise ValueError(f"policy: cam_trusting has no parameter {unknown[0]!r} (known: {', '.join(sorted(known))})")
+        return CamTrustingEgo(env, CamTrustingParams(**params))
     if _is_checkpoint(name):
         return LearnedEgo(name, env=env)
     if name == "cam_trusting":

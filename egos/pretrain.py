@@ -26,11 +26,13 @@ config gives the same demonstrations and the same cloned weights.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 
 import numpy as np
 import torch as th
 
 from arena.config import _require
+from egos.rule_based import CamTrustingParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,6 +42,9 @@ class PretrainConfig:
     teacher: str | None = None
     """An ego policy name (``egos.policies``; it must drive the learner's env, so not "sumo_driver")
     or a checkpoint folder; None: no warm start."""
+    teacher_params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    """For the "cam_trusting" teacher: :class:`egos.rule_based.CamTrustingParams` fields to change,
+    e.g. {"margin_s": 3.0, "headway_s": 2.0} (a more careful teacher than the yardstick)."""
     episodes: int = 500
     """Teacher episodes to learn from (each ~36 decisions per ego)."""
     epochs: int = 5
@@ -55,6 +60,13 @@ class PretrainConfig:
         _require(self.batch_size >= 1, "pretrain.batch_size", f"must be >= 1, got {self.batch_size}")
         _require(self.learning_rate > 0, "pretrain.learning_rate", f"must be positive, got {self.learning_rate}")
         _require(self.value_coef >= 0, "pretrain.value_coef", f"must be >= 0, got {self.value_coef}")
+        if self.teacher_params:
+            _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
+                     f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
+            known = {f.name for f in dataclasses.fields(CamTrustingParams)}
+            unknown = sorted(set(self.teacher_params) - known)
+            _require(not unknown, "pretrain.teacher_params",
+                     f"unknown parameter {unknown[0] if unknown else ''!r} (known: {', '.join(sorted(known))})")
 
 
 @dataclasses.dataclass

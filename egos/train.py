@@ -168,7 +168,7 @@ def warm_start(model, env, config: TrainConfig, run_dir: Path) -> dict:
     returns the summary (``pretrain.json``: teacher outcomes, losses, agreement, seconds)."""
     p = config.pretrain
     try:
-        teacher = make_policy(p.teacher, env, np.random.default_rng(config.seed))
+        teacher = make_policy(p.teacher, env, np.random.default_rng(config.seed), p.teacher_params)
     except ValueError as exc:
         raise ConfigError(f"pretrain.teacher: {exc}") from None
     start = time.time()
@@ -176,7 +176,7 @@ def warm_start(model, env, config: TrainConfig, run_dir: Path) -> dict:
         demos = collect_demonstrations(env, teacher, p.episodes, rng=np.random.default_rng([config.seed, 1]),
                                        gamma=config.ppo.gamma, reward_scale=config.ppo.reward_scale, progress=bar)
     stats = clone(model.policy, demos, p, seed=config.seed)
-    summary = {"teacher": p.teacher, "episodes": p.episodes, "transitions": len(demos.actions),
+    summary = {"teacher": p.teacher, "teacher_params": dict(p.teacher_params), "episodes": p.episodes, "transitions": len(demos.actions),
                "teacher_outcomes": demos.outcomes, **stats, "seconds": round(time.time() - start, 1)}
     (run_dir / "pretrain.json").write_text(json.dumps(summary, indent=2))
     print(f"behaviour cloning of {p.teacher}: {len(demos.actions)} transitions, agreement "

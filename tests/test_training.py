@@ -265,3 +265,38 @@ def test_behaviour_cloning_makes_the_policy_agree_with_its_teacher(tmp_path):
         train(load_config(None, {"budget": 64, "pretrain.teacher": "cam_trusting", "pretrain.episodes": 1}), tmp_path)
     with pytest.raises(arena.ConfigError, match="pretrain.teacher"):
         load_config(None, {"algorithm": "dqn", "pretrain.teacher": "cam_trusting"})
+
+
+def test_teacher_params_reach_the_teacher_and_bad_ones_are_refused(make_env):
+    from egos.policies import make_policy
+    from egos.rule_based import REQUIRED_OBSERVATION
+
+    env = make_env(n_egos=1, observation=dict(REQUIRED_OBSERVATION))
+    careful = make_policy("cam_trusting", env, np.random.default_rng(0), {"margin_s": 3.5})
+    assert careful.params.margin_s == 3.5 and careful.params.headway_s == 1.2
+    with pytest.raises(ValueError, match="no parameter 'margin'"):
+        make_policy("cam_trusting", env, np.random.default_rng(0), {"margin": 3.5})
+    with pytest.raises(ValueError, match="keep_speed takes no parameters"):
+        make_policy("keep_speed", env, np.random.default_rng(0), {"margin_s": 3.5})
+
+    config = load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.teacher_params": {"margin_s": 3.0}})
+    assert dict(config.pretrain.teacher_params) == {"margin_s": 3.0}
+    with pytest.raises(arena.ConfigError, match="pretrain.teacher_params: unknown parameter 'margin'"):
+        load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.teacher_params": {"margin": 3.0}})
+    with pytest.raises(arena.ConfigError, match="pretrain.teacher_params: only the cam_trusting teacher"):
+        load_config(None, {"pretrain.teacher": "keep_speed", "pretrain.teacher_params": {"margin_s": 3.0}})
+
+
+def test_learners_without_tensorboard_and_closed_sims_leave_nothing_in_the_temp_folder(make_env, tmp_path, monkeypatch):
+    import tempfile
+
+    from egos.marl import SharedDQN
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    env = make_env(n_egos=2)
+    SharedPPO(env, n_steps=16, batch_size=16, n_epochs=1, verbose=0).learn(32)
+    SharedDQN(env, learning_starts=8, buffer_size=64, verbose=0).learn(16)
+    assert list(tmp_path.glob("arena-sumo-*.log")), "the running SUMO should have its error log here"
+    env.close()
+    left = sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(("SB3-", "arena-sumo-")))
+    assert left == []  # no SB3-<time> folders, no SUMO log
