@@ -25,6 +25,7 @@ import torch as th
 from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -177,6 +178,13 @@ def fill_rollout_buffer(rollout_buffer: RolloutBuffer, policy, columns: list[lis
     rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=np.array([t[1] for t in tails]))
 
 
+def silence_without_tensorboard(model) -> None:
+    """A model without ``tensorboard_log`` logs nowhere: SB3's default logger would otherwise make
+    an empty ``SB3-<time>`` folder in the system temp folder on every learn() call."""
+    if model.tensorboard_log is None:
+        model.set_logger(Logger(folder=None, output_formats=[]))
+
+
 class SharedPPO(PPO):
     """PPO over every agent of ``parallel_env`` with one shared policy (see the module docstring).
 
@@ -197,6 +205,7 @@ class SharedPPO(PPO):
         observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(n_slots or len(agents), observation_space, action_space),
                          **ppo_kwargs)
+        silence_without_tensorboard(self)
         self.parallel_env = parallel_env
         self.collector = ColumnCollector(parallel_env, episode_seed)
         self.collector.ep_info_buffer = self.ep_info_buffer
@@ -238,6 +247,7 @@ class SharedDQN(EpisodeDriver, DQN):
     def __init__(self, parallel_env, *, episode_seed: int = 0, policy: str = "MlpPolicy", **dqn_kwargs) -> None:
         observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(1, observation_space, action_space), **dqn_kwargs)
+        silence_without_tensorboard(self)
         self._init_episodes(parallel_env, episode_seed)
         self._explore_rng = np.random.default_rng(episode_seed + 1)
 
