@@ -194,19 +194,24 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
     # Small MLPs: one torch thread is faster than two here (measured 1203 against 962 agent
     # steps/s with SharedPPO on 2 cores) and leaves the other core free.
     th.set_num_threads(1)
+    started = time.time()
     env = arena.parallel_env(config=config.env)
     try:
         model = make_model(config, env, run_dir / "tensorboard")
-        if config.pretrain.teacher is not None:
-            warm_start(model, env, config, run_dir)
 
         def save(steps: int) -> None:
+            # wall_s: seconds since this run started, warm start included (for budgets in minutes)
             path = save_checkpoint(model.policy, checkpoints / f"step-{steps:09d}", algorithm=config.algorithm,
                                    observation_layout=env.layout.describe(), config=resolved,
-                                   extra={"agent_steps": steps, "name": f"{run_dir.name}/step-{steps}"})
+                                   extra={"agent_steps": steps, "name": f"{run_dir.name}/step-{steps}",
+                                          "wall_s": round(time.time() - started, 1)})
             tmp = checkpoints / ".latest.json.tmp"
             tmp.write_text(json.dumps({"checkpoint": path.name, "agent_steps": steps}))
             os.replace(tmp, checkpoints / "latest.json")
+
+        if config.pretrain.teacher is not None:
+            warm_start(model, env, config, run_dir)
+            save(0)  # the cloned policy before PPO touches it
 
         model.learn(total_timesteps=config.budget, callback=TrainingProgress(config.budget, config.checkpoint_every, save),
                     tb_log_name=config.algorithm)

@@ -6,6 +6,7 @@ import pickle
 
 import numpy as np
 import pytest
+import torch as th
 
 import arena
 from egos.checkpoint import CheckpointError, LearnedEgo, load_policy, save_checkpoint
@@ -260,6 +261,10 @@ def test_behaviour_cloning_makes_the_policy_agree_with_its_teacher(tmp_path):
     summary = json.loads((run_dir / "pretrain.json").read_text())
     assert summary["teacher"] == "cam_trusting" and summary["transitions"] > 300
     assert summary["agreement"] > 0.8  # an untrained policy agrees on about a third
+    clone, meta = load_policy(run_dir / "checkpoints" / "step-000000000")  # saved before PPO's first update
+    assert meta["agent_steps"] == 0 and meta["wall_s"] > 0
+    final, _ = load_policy(run_dir / "checkpoints" / json.loads((run_dir / "checkpoints" / "latest.json").read_text())["checkpoint"])
+    assert any(not th.equal(a, b) for a, b in zip(clone.state_dict().values(), final.state_dict().values()))
 
     with pytest.raises(arena.ConfigError, match="pretrain.teacher"):  # the teacher must be able to drive this env
         train(load_config(None, {"budget": 64, "pretrain.teacher": "cam_trusting", "pretrain.episodes": 1}), tmp_path)
