@@ -187,9 +187,14 @@ class LearnedEgo:
         self.name = str(self.meta.get("name", Path(path).name))
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        if not observations:
-            return {}
-        agents = list(observations)
-        with th.no_grad():
-            actions, _ = self.policy.predict(np.stack([observations[a] for a in agents]), deterministic=True)
-        return {agent: int(action) for agent, action in zip(agents, actions)}
+        return greedy_actions(self.policy, observations)
+
+
+def greedy_actions(policy: BasePolicy, observations: dict[str, np.ndarray]) -> dict[str, int]:
+    """Each agent's most probable action under an SB3 ``policy``, in one batched forward pass."""
+    if not observations:
+        return {}
+    agents = list(observations)
+    with th.no_grad():
+        actions, _ = policy.predict(np.stack([observations[a] for a in agents]), deterministic=True)
+    return {agent: int(action) for agent, action in zip(agents, actions)}

@@ -19,6 +19,12 @@ How (``TrainConfig.pretrain``):
    distribution against the teacher's action, plus ``value_coef`` times the squared error of
    the value head against the returns, for ``epochs`` passes in minibatches.
 
+3. ``dagger_rounds`` times (DAgger, Ross et al. 2011): the clone drives ``dagger_episodes``
+   episodes greedily, the teacher labels every state the clone reached, and the fit of step 2 is
+   repeated on all demonstrations so far. A clone that agrees with its teacher on 95 % of the
+   teacher's states still drifts into states the teacher never visits (it brakes a step late,
+   then it is closer than the teacher ever was); DAgger shows it what to do there.
+
 PPO then starts from these weights: its rollouts are the cloned policy's own (sampled) drives,
 its critic starts from the teacher's returns instead of zero. Everything is seeded: the same
 config gives the same demonstrations and the same cloned weights.
@@ -26,12 +32,16 @@ config gives the same demonstrations and the same cloned weights.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping
+from types import SimpleNamespace
 
 import numpy as np
 import torch as th
+from tqdm import tqdm
 
 from arena.config import _require
+from egos.checkpoint import greedy_actions
 from egos.rule_based import CamTrustingParams
 
 
@@ -53,6 +63,12 @@ class PretrainConfig:
     learning_rate: float = 1e-3
     value_coef: float = 0.5
     """Weight of the value head's squared error against the demonstrations' returns."""
+    dagger_rounds: int = 0
+    """DAgger rounds after the first fit: the clone drives (greedily) ``dagger_episodes`` more
+    episodes, the teacher labels every state it reaches, and the policy is fitted again on all
+    demonstrations so far. It teaches the clone to recover from its own mistakes, which plain
+    cloning never shows it."""
+    dagger_episodes: int = 200
 
     def __post_init__(self) -> None:
         _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
@@ -60,6 +76,8 @@ class PretrainConfig:
         _require(self.batch_size >= 1, "pretrain.batch_size", f"must be >= 1, got {self.batch_size}")
         _require(self.learning_rate > 0, "pretrain.learning_rate", f"must be positive, got {self.learning_rate}")
         _require(self.value_coef >= 0, "pretrain.value_coef", f"must be >= 0, got {self.value_coef}")
+        _require(self.dagger_rounds >= 0, "pretrain.dagger_rounds", f"must be >= 0, got {self.dagger_rounds}")
+        _require(self.dagger_episodes >= 1, "pretrain.dagger_episodes", f"must be >= 1, got {self.dagger_episodes}")
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
@@ -74,23 +92,34 @@ class Demonstrations:
     observations: np.ndarray  # (n, observation size)
     actions: np.ndarray       # (n,) the teacher's
     returns: np.ndarray       # (n,) discounted, scaled returns of the rest of the drive
-    outcomes: dict            # outcome -> count over the teacher's drives
+    outcomes: dict            # outcome -> count over the driven drives
+
+    def __add__(self, other: "Demonstrations") -> "Demonstrations":
+        return Demonstrations(np.concatenate([self.observations, other.observations]),
+                              np.concatenate([self.actions, other.actions]),
+                              np.concatenate([self.returns, other.returns]),
+                              {k: self.outcomes.get(k, 0) + other.outcomes.get(k, 0)
+                               for k in {*self.outcomes, *other.outcomes}})
 
 
 def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Generator, gamma: float,
-                           reward_scale: float = 1.0, progress=None) -> Demonstrations:
-    """Drive ``episodes`` episodes of ``env`` with ``teacher`` (an object with ``act``), each reset
-    with a seed drawn from ``rng``; ``progress`` (a tqdm bar) advances once per episode."""
+                           reward_scale: float = 1.0, progress=None, driver=None) -> Demonstrations:
+    """Drive ``episodes`` episodes of ``env``, each reset with a seed drawn from ``rng``, and keep
+    the ``teacher``'s action for every ego state. ``driver`` (default: the teacher; both are
+    objects with ``act``) picks the actions that are driven, so returns and outcomes are the
+    driver's (DAgger). ``progress`` (a tqdm bar) advances once per episode."""
     observations, actions, returns = [], [], []
     outcomes: dict[str, int] = {}
     for _ in range(episodes):
         obs, _ = env.reset(seed=int(rng.integers(0, 2**31 - 1)))
         drives: dict[str, list] = {a: [] for a in obs}
         while env.agents:
-            chosen = teacher.act({a: obs[a] for a in env.agents})
+            live = {a: obs[a] for a in env.agents}
+            labels = teacher.act(live)
+            chosen = labels if driver is None else driver.act(live)
             next_obs, rewards, terminations, truncations, infos = env.step(chosen)
-            for agent, action in chosen.items():
-                drives[agent].append((obs[agent], action, float(rewards[agent]) * reward_scale))
+            for agent, label in labels.items():
+                drives[agent].append((obs[agent], label, float(rewards[agent]) * reward_scale))
                 if terminations[agent] or truncations[agent]:
                     outcome = infos[agent].get("outcome", "unknown")
                     outcomes[outcome] = outcomes.get(outcome, 0) + 1
@@ -106,6 +135,31 @@ def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Genera
             progress.update(1)
     return Demonstrations(np.asarray(observations, dtype=np.float32), np.asarray(actions, dtype=np.int64),
                           np.asarray(returns, dtype=np.float32), outcomes)
+
+
+def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, gamma: float,
+                   reward_scale: float = 1.0) -> dict:
+    """Clone ``teacher`` into the SB3 actor-critic ``policy`` on ``env`` per ``config``: teacher
+    demonstrations, a fit, then ``dagger_rounds`` rounds of clone-driven, teacher-labelled episodes
+    and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
+    transitions, the teacher's outcomes, per DAgger round the clone's outcomes and its agreement
+    with the teacher on the states it reached before the refit, and the last fit's losses and
+    agreement."""
+    collect = functools.partial(collect_demonstrations, env, teacher, rng=np.random.default_rng([seed, 1]),
+                                gamma=gamma, reward_scale=reward_scale)
+    with tqdm(total=config.episodes, desc=f"demonstrations ({config.teacher})", unit="episode") as bar:
+        demos = collect(config.episodes, progress=bar)
+    teacher_outcomes = demos.outcomes
+    stats = clone(policy, demos, config, seed=seed)
+    learner = SimpleNamespace(act=functools.partial(greedy_actions, policy))
+    rounds = []
+    for round_index in range(config.dagger_rounds):
+        with tqdm(total=config.dagger_episodes, desc=f"DAgger round {round_index + 1}", unit="episode") as bar:
+            more = collect(config.dagger_episodes, progress=bar, driver=learner)
+        rounds.append({"clone_outcomes": more.outcomes, "agreement_before": agreement(policy, more)})
+        demos = demos + more
+        stats = clone(policy, demos, config, seed=seed + round_index + 1)
+    return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}
 
 
 def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int) -> dict[str, float]:
@@ -134,7 +188,12 @@ def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int) -
             totals["value_loss"] += value_loss.item() * len(batch)
         stats = {k: v / len(obs) for k, v in totals.items()}
     policy.set_training_mode(False)
-    with th.no_grad():
-        greedy = policy.get_distribution(obs).distribution.probs.argmax(dim=1)
-    stats["agreement"] = float((greedy == actions).float().mean())
+    stats["agreement"] = agreement(policy, demos)
     return stats
+
+
+def agreement(policy, demos: Demonstrations) -> float:
+    """The share of ``demos`` on which the policy's most probable action is the teacher's."""
+    with th.no_grad():
+        greedy = policy.get_distribution(th.as_tensor(demos.observations)).distribution.probs.argmax(dim=1)
+    return float((greedy == th.as_tensor(demos.actions)).float().mean())

@@ -30,7 +30,7 @@ from egos.checkpoint import save_checkpoint
 from egos.extractors import EXTRACTORS, policy_kwargs
 from egos.marl import SharedDQN, SharedPPO
 from egos.policies import make_policy
-from egos.pretrain import PretrainConfig, clone, collect_demonstrations
+from egos.pretrain import PretrainConfig, fit_to_teacher
 
 ALGORITHMS = ("ppo", "dqn")
 
@@ -172,14 +172,12 @@ def warm_start(model, env, config: TrainConfig, run_dir: Path) -> dict:
     except ValueError as exc:
         raise ConfigError(f"pretrain.teacher: {exc}") from None
     start = time.time()
-    with tqdm(total=p.episodes, desc=f"demonstrations ({p.teacher})", unit="episode") as bar:
-        demos = collect_demonstrations(env, teacher, p.episodes, rng=np.random.default_rng([config.seed, 1]),
-                                       gamma=config.ppo.gamma, reward_scale=config.ppo.reward_scale, progress=bar)
-    stats = clone(model.policy, demos, p, seed=config.seed)
-    summary = {"teacher": p.teacher, "teacher_params": dict(p.teacher_params), "episodes": p.episodes, "transitions": len(demos.actions),
-               "teacher_outcomes": demos.outcomes, **stats, "seconds": round(time.time() - start, 1)}
+    stats = fit_to_teacher(model.policy, env, teacher, p, seed=config.seed, gamma=config.ppo.gamma,
+                           reward_scale=config.ppo.reward_scale)
+    summary = {"teacher": p.teacher, "teacher_params": dict(p.teacher_params), "episodes": p.episodes,
+               **stats, "seconds": round(time.time() - start, 1)}
     (run_dir / "pretrain.json").write_text(json.dumps(summary, indent=2))
-    print(f"behaviour cloning of {p.teacher}: {len(demos.actions)} transitions, agreement "
+    print(f"behaviour cloning of {p.teacher}: {stats['transitions']} transitions, agreement "
           f"{stats['agreement']:.3f}, value loss {stats['value_loss']:.4f} ({summary['seconds']} s)")
     return summary
 

@@ -252,15 +252,39 @@ def test_demonstrations_carry_the_teachers_actions_and_discounted_returns(make_e
     assert set(demos.actions) >= {0, 2}, "the teacher never braked: a weak demonstration"
 
 
+def test_dagger_demonstrations_are_the_drivers_drives_with_the_teachers_labels(make_env):
+    from egos.pretrain import collect_demonstrations
+    from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
+    from egos.scripted import KeepSpeedEgo
+
+    env = make_env(n_egos=2, observation=dict(REQUIRED_OBSERVATION))
+    teacher, driver = CamTrustingEgo(env), KeepSpeedEgo()
+    demos = collect_demonstrations(env, teacher, 3, rng=np.random.default_rng(4), gamma=0.9, driver=driver)
+    observations = []
+    for seed in np.random.default_rng(4).integers(0, 2**31 - 1, size=3):
+        obs, _ = env.reset(seed=int(seed))
+        while env.agents:
+            observations += [obs[a] for a in env.agents]
+            obs, *_ = env.step(driver.act({a: obs[a] for a in env.agents}))
+    # the same states as keep_speed's own drives (per ego, not in step order), labelled by the teacher
+    assert sorted(map(bytes, demos.observations)) == sorted(bytes(np.float32(o)) for o in observations)
+    assert list(demos.actions) == [teacher.act({"a": o})["a"] for o in demos.observations]
+    assert set(demos.actions) != {1}, "keep_speed's own action everywhere: the labels are not the teacher's"
+
+
 def test_behaviour_cloning_makes_the_policy_agree_with_its_teacher(tmp_path):
     config = load_config(None, {"budget": 64, "checkpoint_every": 64, "ppo.n_steps": 32, "ppo.batch_size": 32,
                                 "ppo.n_epochs": 1, "ppo.reward_scale": 0.01, "pretrain.teacher": "cam_trusting",
-                                "pretrain.episodes": 6, "pretrain.epochs": 20,
+                                "pretrain.episodes": 6, "pretrain.epochs": 20, "pretrain.dagger_rounds": 1,
+                                "pretrain.dagger_episodes": 2,
                                 "env.observation": {"extra_fields": ["heading", "signals", "present"]}})
     run_dir = train(config, tmp_path)
     summary = json.loads((run_dir / "pretrain.json").read_text())
     assert summary["teacher"] == "cam_trusting" and summary["transitions"] > 300
     assert summary["agreement"] > 0.8  # an untrained policy agrees on about a third
+    (dagger_round,) = summary["dagger"]
+    assert sum(dagger_round["clone_outcomes"].values()) == 2 * 2  # 2 episodes of the clone, 2 egos each
+    assert 0.0 <= dagger_round["agreement_before"] <= 1.0
     clone, meta = load_policy(run_dir / "checkpoints" / "step-000000000")  # saved before PPO's first update
     assert meta["agent_steps"] == 0 and meta["wall_s"] > 0
     final, _ = load_policy(run_dir / "checkpoints" / json.loads((run_dir / "checkpoints" / "latest.json").read_text())["checkpoint"])
