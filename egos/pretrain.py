@@ -69,6 +69,8 @@ class PretrainConfig:
     demonstrations so far. It teaches the clone to recover from its own mistakes, which plain
     cloning never shows it."""
     dagger_episodes: int = 200
+    dagger_epochs: int = 5
+    """Passes over all demonstrations so far in each DAgger refit (it starts from the last fit)."""
 
     def __post_init__(self) -> None:
         _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
@@ -78,6 +80,7 @@ class PretrainConfig:
         _require(self.value_coef >= 0, "pretrain.value_coef", f"must be >= 0, got {self.value_coef}")
         _require(self.dagger_rounds >= 0, "pretrain.dagger_rounds", f"must be >= 0, got {self.dagger_rounds}")
         _require(self.dagger_episodes >= 1, "pretrain.dagger_episodes", f"must be >= 1, got {self.dagger_episodes}")
+        _require(self.dagger_epochs >= 1, "pretrain.dagger_epochs", f"must be >= 1, got {self.dagger_epochs}")
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
@@ -158,11 +161,12 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
             more = collect(config.dagger_episodes, progress=bar, driver=learner)
         rounds.append({"clone_outcomes": more.outcomes, "agreement_before": agreement(policy, more)})
         demos = demos + more
-        stats = clone(policy, demos, config, seed=seed + round_index + 1)
+        stats = clone(policy, demos, config, seed=seed + round_index + 1, epochs=config.dagger_epochs)
     return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}
 
 
-def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int) -> dict[str, float]:
+def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int,
+          epochs: int | None = None) -> dict[str, float]:
     """Fit an SB3 actor-critic ``policy`` to ``demos``; returns the last epoch's mean losses and the
     share of demonstrations on which the policy's most probable action is the teacher's."""
     generator = th.Generator().manual_seed(seed)
@@ -172,7 +176,7 @@ def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int) -
     returns = th.as_tensor(demos.returns)
     policy.set_training_mode(True)
     stats = {}
-    for _ in range(config.epochs):
+    for _ in range(config.epochs if epochs is None else epochs):
         order = th.randperm(len(obs), generator=generator)
         totals = {"policy_loss": 0.0, "value_loss": 0.0}
         for start in range(0, len(obs), config.batch_size):
