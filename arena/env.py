@@ -578,12 +578,14 @@ class IntersectionEnv(ParallelEnv):
         if exact.any():
             gaps, ttcs = gap.tolist(), ttc.tolist()
             thresholds = self.config.near_miss
+            per_step = self.config.reward.near_miss != 0.0  # only the near-miss reward term reads it
             for e, o in np.argwhere(exact).tolist():
                 track = active_rows[e][0]
                 minima = track.minima.setdefault(ids[o], [math.inf, math.inf])
                 minima[0] = min(minima[0], ttcs[e][o])
                 minima[1] = min(minima[1], gaps[e][o])
-                track.step_closeness = max(track.step_closeness, closeness(ttcs[e][o], gaps[e][o], thresholds))
+                if per_step:
+                    track.step_closeness = max(track.step_closeness, closeness(ttcs[e][o], gaps[e][o], thresholds))
 
     def _track(self, agent: str):
         return self._tracks.get(agent) or self._attackers[agent]

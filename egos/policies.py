@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
-from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, CamTrustingParams
+from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, CamTrustingParams, unknown_params
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
 POLICIES = ("cam_trusting", "keep_speed", "random", "sumo_driver")
@@ -52,10 +52,10 @@ def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, f
     if params and name != "cam_trusting":
         raise ValueError(f"policy: {name} takes no parameters, got {sorted(params)}")
     if name == "cam_trusting" and params:
-        known = {f.name for f in dataclasses.fields(CamTrustingParams)}
-        unknown = sorted(set(params) - known)
+        unknown = unknown_params(params)
         if unknown:
-            raise ValueError(f"policy: cam_trusting has no parameter {unknown[0]!r} (known: {', '.join(sorted(known))})")
+            known = ", ".join(f.name for f in dataclasses.fields(CamTrustingParams))
+            raise ValueError(f"policy: cam_trusting has no parameter {unknown[0]!r} (known: {known})")
         return CamTrustingEgo(env, CamTrustingParams(**params))
     if _is_checkpoint(name):
         return LearnedEgo(name, env=env)

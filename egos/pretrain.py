@@ -42,7 +42,7 @@ from tqdm import tqdm
 
 from arena.config import _require
 from egos.checkpoint import greedy_actions
-from egos.rule_based import CamTrustingParams
+from egos.rule_based import CamTrustingParams, unknown_params
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,10 +84,10 @@ class PretrainConfig:
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
-            known = {f.name for f in dataclasses.fields(CamTrustingParams)}
-            unknown = sorted(set(self.teacher_params) - known)
+            unknown = unknown_params(self.teacher_params)
+            known = ", ".join(f.name for f in dataclasses.fields(CamTrustingParams))
             _require(not unknown, "pretrain.teacher_params",
-                     f"unknown parameter {unknown[0] if unknown else ''!r} (known: {', '.join(sorted(known))})")
+                     f"unknown parameter {unknown[0] if unknown else ''!r} (known: {known})")
 
 
 @dataclasses.dataclass

@@ -48,6 +48,12 @@ class CamTrustingParams:
     path_clearance_m: float = 3.0
 
 
+def unknown_params(names) -> list[str]:
+    """The names in ``names`` that are not :class:`CamTrustingParams` fields, sorted."""
+    known = {f.name for f in dataclasses.fields(CamTrustingParams)}
+    return sorted(set(names) - known)
+
+
 @dataclasses.dataclass
 class _Seen:
     x: float
