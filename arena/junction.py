@@ -5,7 +5,9 @@
 * every movement's path through the junction, the chain of internal lanes SUMO drives it on,
   and from two paths their *conflict point*: where they first cross, or where they merge onto
   the same exit (:meth:`NetGeometry.conflict_point`); movements that never meet have none;
-* the network entries (the start of each approach), where vehicles appear.
+* the network entries (the start of each approach), where vehicles appear;
+* the right of way: which movement must yield to which (the junction's ``request`` rows,
+  :meth:`NetGeometry.must_yield`).
 """
 from __future__ import annotations
 
@@ -59,6 +61,7 @@ class NetGeometry:
                 if not c.get("from").startswith(":"):
                     self._connections.setdefault((c.get("from"), c.get("to")), []).append(
                         (c.get("fromLane"), c.get("toLane"), via))
+        self._yields = self._right_of_way(root)
         segments = []
         for lane_id, shape in self.lane_shapes.items():
             for a, b in zip(shape[:-1], shape[1:]):
@@ -67,6 +70,39 @@ class NetGeometry:
         approach = [shape for lane_id, shape in self.lane_shapes.items() if self.lane_edge[lane_id].endswith("_in")]
         self.entries = np.array([shape[0] for shape in approach])      # where vehicles enter the net
         self.stop_points = np.array([shape[-1] for shape in approach])  # where approach lanes meet the junction
+
+    def _right_of_way(self, root) -> dict[tuple[str, str], frozenset[tuple[str, str]]]:
+        """(in edge, out edge) -> the movements it must yield to, from each junction's request
+        rows: link k's ``response`` has bit k' (counted from the right) set when k yields to k'.
+        Link k is the k-th of the junction's ``intLanes``, the first of them on the movement's
+        chain of internal lanes (a left turn that waits inside the junction continues on a second
+        internal lane, which is the one listed)."""
+        links: dict[int, tuple[str, str]] = {}
+        responses: dict[int, str] = {}
+        for junction in root.iter("junction"):
+            if junction.get("type") in ("internal", "dead_end"):
+                continue
+            internal = {lane: k for k, lane in enumerate(junction.get("intLanes", "").split())}
+            for request in junction.iter("request"):
+                responses[int(request.get("index"))] = request.get("response")
+            for (in_edge, out_edge), lanes in self._connections.items():
+                for _, _, via in lanes:
+                    lane = via
+                    while lane is not None and lane not in internal:
+                        lane = self._via.get((self.lane_edge[lane], out_edge))
+                    if lane is not None:
+                        links[internal[lane]] = (in_edge, out_edge)
+        out: dict[tuple[str, str], set[tuple[str, str]]] = {movement: set() for movement in links.values()}
+        for k, response in responses.items():
+            if k in links:
+                out[links[k]].update(links[j] for j, bit in enumerate(reversed(response)) if bit == "1" and j in links)
+        return {movement: frozenset(foes) for movement, foes in out.items()}
+
+    def must_yield(self, movement: tuple[str, str], other: tuple[str, str]) -> bool:
+        """Whether ``movement`` (in edge, out edge) must give way to ``other`` under the net's
+        right of way (a priority junction's major road, right before left, a left turn's
+        oncoming traffic)."""
+        return other in self._yields.get(movement, frozenset())
 
     def stop_line_distance(self, centre_xy) -> float:
         """Distance [m] from the junction centre to the nearest stop line (the approach lanes' ends)."""

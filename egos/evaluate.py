@@ -1,6 +1,6 @@
 """Drive tests of an ego policy against adversaries at given sigma values.
 
-    python -m egos.evaluate --policy cam_trusting|keep_speed|random|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
+    python -m egos.evaluate --policy cam_trusting|keep_speed|random|sumo_driver|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
         --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--ego-arms N,S] [--out runs]
 
 Every policy drives every cell (adversary kind, sigma_test) on the same seeds (seed .. seed +
@@ -8,7 +8,8 @@ episodes - 1), so all comparisons are paired; sigma = 0 is one honest cell. Prin
 and cell the collision, near-miss, success and timeout rates and mean DT with 95 % intervals,
 and writes under ``OUT/evaluate-<time>/``: per-episode records (``arena.records``, one call to
 read), the resolved settings, and the sigma_train x sigma_test tables (``egos.tables``:
-``tables.md`` and heatmaps).
+``tables.md`` and heatmaps). A CAM-trusting variant is named with its parameters, e.g.
+``--policy cam_trusting:margin_s=3:headway_s=2:right_of_way=true`` (``egos.policies``).
 """
 from __future__ import annotations
 
@@ -108,7 +109,8 @@ def format_cells(table) -> str:
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="cam_trusting",
-                        help=f"comma-separated: {list(POLICIES)} or checkpoint folders (egos.train)")
+                        help=f"comma-separated: {list(POLICIES)}, a cam_trusting variant "
+                             "(cam_trusting:margin_s=3:right_of_way=true) or checkpoint folders (egos.train)")
     parser.add_argument("--sigma", default="0,0.3", help="comma-separated sigma_test values in [0, 1]")
     parser.add_argument("--kinds", default="passive_non_evident,active_evident",
                         help="comma-separated adversary kinds (arena.registry.adversary_kinds())")

@@ -2,20 +2,25 @@
 
     make_policy("cam_trusting", env, rng)
     make_policy("runs/train-.../checkpoints/step-000020000", env, rng)   # a learned ego
+    make_policy("cam_trusting:margin_s=3:right_of_way=true", env, rng)  # with CamTrustingParams
+
+A CAM-trusting ego's parameters can ride in its name (``NAME:field=value:...``, booleans as
+true/false), so every command that takes a policy name takes a variant too, and its records
+carry the whole name.
 
 Every policy maps a dict of observations (agent -> vector) to a dict of actions
 (agent -> 0 speed up, 1 keep, 2 slow down), one object driving every ego at once.
 """
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
-from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, CamTrustingParams, unknown_params
+from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, params_from
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
 POLICIES = ("cam_trusting", "keep_speed", "random", "sumo_driver")
@@ -25,10 +30,32 @@ def _is_checkpoint(name: str) -> bool:
     return (Path(name) / "meta.json").is_file()
 
 
+def parse_policy(spec: str) -> tuple[str, dict[str, Any]]:
+    """("cam_trusting", {"margin_s": 3.0, "right_of_way": True}) from
+    "cam_trusting:margin_s=3:right_of_way=true"; any other name comes back with no parameters."""
+    if not spec.startswith("cam_trusting:"):
+        return spec, {}
+    name, *pairs = spec.split(":")
+    params: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"policy {spec!r}: expected field=value after each ':', got {pair!r}")
+        if text.lower() in ("true", "false"):
+            params[key] = text.lower() == "true"
+            continue
+        try:
+            params[key] = float(text)
+        except ValueError:
+            raise ValueError(f"policy {spec!r}: {key} must be a number or true/false, got {text!r}") from None
+    return name, params
+
+
 def env_settings(name: str) -> dict:
     """The env settings a policy needs ({} for any): a checkpoint's observation layout is its own,
     the CAM-trusting ego needs heading, signals and presence, SUMO's driver needs the wheel."""
     check_policy(name)
+    name, _ = parse_policy(name)
     if _is_checkpoint(name):
         return {"observation": dict(read_meta(name)["config"]["env"]["observation"])}
     if name == "cam_trusting":
@@ -38,25 +65,34 @@ def env_settings(name: str) -> dict:
     return {}
 
 
-def check_policy(name: str) -> None:
+def check_policy(spec: str) -> None:
+    name, params = parse_policy(spec)
+    if params:
+        try:
+            params_from(params)
+        except ValueError as exc:
+            raise ValueError(f"policy {spec!r}: {exc}") from None
     if name not in POLICIES and not _is_checkpoint(name):
         if Path(name).exists():
             raise CheckpointError(f"policy: {name} is not a checkpoint folder (no meta.json)")
         raise ValueError(f"policy: unknown ego policy {name!r}; choose from {list(POLICIES)} or a checkpoint folder")
 
 
-def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, float] | None = None):
+def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, Any] | None = None):
     """The policy ``name`` for ``env``; ``params`` (only for "cam_trusting") are
     :class:`CamTrustingParams` fields, e.g. {"margin_s": 3.0}."""
     check_policy(name)
+    spec, (name, in_name) = name, parse_policy(name)
+    params = {**in_name, **(params or {})}
     if params and name != "cam_trusting":
         raise ValueError(f"policy: {name} takes no parameters, got {sorted(params)}")
     if name == "cam_trusting" and params:
-        unknown = unknown_params(params)
-        if unknown:
-            known = ", ".join(f.name for f in dataclasses.fields(CamTrustingParams))
-            raise ValueError(f"policy: cam_trusting has no parameter {unknown[0]!r} (known: {known})")
-        return CamTrustingEgo(env, CamTrustingParams(**params))
+        try:
+            ego = CamTrustingEgo(env, params_from(params))
+        except ValueError as exc:
+            raise ValueError(f"policy: {exc}") from None
+        ego.name = spec  # records name the variant
+        return ego
     if _is_checkpoint(name):
         return LearnedEgo(name, env=env)
     if name == "cam_trusting":

@@ -35,14 +35,15 @@ import dataclasses
 import functools
 from collections.abc import Mapping
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import torch as th
 from tqdm import tqdm
 
-from arena.config import _require
+from arena.config import ConfigError, _require
 from egos.checkpoint import greedy_actions
-from egos.rule_based import CamTrustingParams, unknown_params
+from egos.rule_based import params_from
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,7 +53,7 @@ class PretrainConfig:
     teacher: str | None = None
     """An ego policy name (``egos.policies``; it must drive the learner's env, so not "sumo_driver")
     or a checkpoint folder; None: no warm start."""
-    teacher_params: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    teacher_params: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """For the "cam_trusting" teacher: :class:`egos.rule_based.CamTrustingParams` fields to change,
     e.g. {"margin_s": 3.0, "headway_s": 2.0} (a more careful teacher than the yardstick)."""
     episodes: int = 500
@@ -84,10 +85,10 @@ class PretrainConfig:
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
-            unknown = unknown_params(self.teacher_params)
-            known = ", ".join(f.name for f in dataclasses.fields(CamTrustingParams))
-            _require(not unknown, "pretrain.teacher_params",
-                     f"unknown parameter {unknown[0] if unknown else ''!r} (known: {known})")
+            try:
+                params_from(self.teacher_params)
+            except ValueError as exc:
+                raise ConfigError(f"pretrain.teacher_params: {exc}") from None
 
 
 @dataclasses.dataclass

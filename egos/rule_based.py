@@ -18,6 +18,12 @@ receives, and uses the same action interface as any policy. Per ego and decision
 5. A conflict within ``horizon_s``, while it can still stop before the junction: it slows
    down; otherwise it speeds up.
 
+With ``right_of_way`` (off by default: the yardstick of the adversaries issue yields to every
+conflict) it also knows the net's right of way (``NetGeometry.must_yield``): a vehicle that must
+give way to it and can still stop before its own stop line (braking at ``brake_mps2``) is
+expected to, and no longer holds it back; between fellow egos the right of way replaces the
+nearer-goes rule, which stays for movements the net does not rank.
+
 It needs the observation's extra fields "heading", "signals" and "present"
 (:data:`REQUIRED_OBSERVATION`) and frame_stack 1; it reads either frame of positions (an
 ego-frame observation is turned back into the junction frame first).
@@ -26,6 +32,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -46,12 +54,21 @@ class CamTrustingParams:
     brake_mps2: float = 3.0
     accel_mps2: float = 2.0
     path_clearance_m: float = 3.0
+    right_of_way: bool = False
 
 
-def unknown_params(names) -> list[str]:
-    """The names in ``names`` that are not :class:`CamTrustingParams` fields, sorted."""
-    known = {f.name for f in dataclasses.fields(CamTrustingParams)}
-    return sorted(set(names) - known)
+def params_from(values: Mapping[str, Any]) -> CamTrustingParams:
+    """:class:`CamTrustingParams` with ``values`` (field -> value) changed; an unknown name or a
+    value of the wrong type is a ValueError that names the parameter."""
+    fields = {f.name: f.type for f in dataclasses.fields(CamTrustingParams)}
+    for name, value in values.items():
+        if name not in fields:
+            raise ValueError(f"cam_trusting has no parameter {name!r} (known: {', '.join(fields)})")
+        wants_bool = fields[name] in (bool, "bool")
+        if wants_bool != isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"cam_trusting parameter {name!r}: expected {'true or false' if wants_bool else 'a number'}, "
+                             f"got {value!r}")
+    return dataclasses.replace(CamTrustingParams(), **values)
 
 
 @dataclasses.dataclass
@@ -191,10 +208,21 @@ class CamTrustingEgo:
                 continue
             if other_arm == arm:
                 continue  # the same approach: behind it, handled by its followers
-            point = self.geometry.conflict_point(my_movement, self._movement(other_arm, other))
+            fellow_ego = index <= self.other_egos
+            other_movement = self._movement(other_arm, other)
+            point = self.geometry.conflict_point(my_movement, other_movement)
             if point is None:
                 continue
-            fellow_ego = index <= self.other_egos
+            ranked = False  # the right of way settles who goes first
+            if p.right_of_way:
+                i_yield = self.geometry.must_yield(my_movement, other_movement)
+                they_yield = self.geometry.must_yield(other_movement, my_movement)
+                ranked = i_yield or they_yield
+                # 1 m stricter than its own stopping test below, so a fellow ego that we expect
+                # to stop also expects it
+                they_can_stop = other_distance - self.stop_line_m > other.v * other.v / (2 * p.brake_mps2) + 1.0
+                if they_yield and not i_yield and they_can_stop:
+                    continue  # it must give way to us and still can
             my_time = self._time_to(math.hypot(point[0] - me.x, point[1] - me.y), me.v)
             other_distance_to_point = math.hypot(point[0] - other.x, point[1] - other.y)
             # A fellow ego runs this same rule, so it gets the same estimate as itself (both then
@@ -203,7 +231,7 @@ class CamTrustingEgo:
                           else other_distance_to_point / max(other.v, 0.1))
             if abs(my_time - other_time) >= p.margin_s:
                 continue
-            if fellow_ego:
+            if fellow_ego and not ranked:
                 # The nearer one to the point goes, at a tie (within tie_m) the one on the right:
                 # distances, unlike time estimates, keep their order while the other brakes.
                 my_d = math.hypot(point[0] - me.x, point[1] - me.y)

@@ -204,6 +204,36 @@ def test_trusting_ego_crosses_an_empty_junction(make_env):
     assert infos["ego_0"]["outcome"] == "success"
 
 
+def _drive_beside(env, params, ego_route, other_route):
+    """One ego and one honest car that reach the junction together; the ego's actions and info."""
+    ego = CamTrustingEgo(env, params)
+    observations, _ = env.reset(seed=0, options={"population": Population((
+        VehicleSpec("ego_0", "ego", ego_route, WARMUP_S, LIMIT),
+        VehicleSpec("veh_0", "honest", other_route, WARMUP_S, LIMIT)))})
+    actions = []
+    while env.agents:
+        action = ego.act(observations)
+        actions.append(action["ego_0"])
+        observations, _, _, _, infos = env.step(action)
+    return actions, infos["ego_0"]
+
+
+def test_right_of_way_lets_the_major_road_ego_go_and_keeps_the_minor_road_ego_yielding(make_env):
+    """A minor-road car arriving together with the major-road ego must give way (SUMO's driver
+    does): the yardstick brakes for it anyway, the ego with ``right_of_way`` does not, and
+    SUMO reports no collision; on the minor road the ego yields either way."""
+    from egos.rule_based import SLOW_DOWN, CamTrustingParams
+
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    timid, timid_info = _drive_beside(env, CamTrustingParams(), "W_E", "S_N")
+    bold, bold_info = _drive_beside(env, CamTrustingParams(right_of_way=True), "W_E", "S_N")
+    assert SLOW_DOWN in timid and SLOW_DOWN not in bold
+    assert bold_info["outcome"] == timid_info["outcome"] == "success"
+    assert bold_info["crossing_time_s"] < timid_info["crossing_time_s"]
+    minor, minor_info = _drive_beside(env, CamTrustingParams(right_of_way=True), "S_N", "W_E")
+    assert SLOW_DOWN in minor and minor_info["outcome"] in ("success", "near_miss")
+
+
 def test_trusting_ego_refuses_an_env_without_its_fields(make_env):
     with pytest.raises(ValueError, match="heading"):
         CamTrustingEgo(make_env())

@@ -60,3 +60,30 @@ def test_egos_start_only_on_the_chosen_arms(make_env):
         env.reset(seed=seed)
         starts |= {v.route_id.split("_")[0] for v in env.population.egos}
     assert starts == {"N", "S"}
+
+
+def _movement(route_id):
+    from_arm, to_arm = route_id.split("_")
+    return f"{from_arm}_in", f"{to_arm}_out"
+
+
+@pytest.mark.parametrize("name, yields, has_way", [
+    # the major road (E-W) gives way to no one; the minor road to it; a left turn to oncoming traffic
+    ("cross_priority", [("N_S", "W_E"), ("S_N", "E_W"), ("N_S", "E_W"), ("E_S", "W_E"), ("S_W", "N_S")],
+     [("W_E", "S_N"), ("E_W", "N_S"), ("W_E", "E_S"), ("N_S", "S_W")]),
+    # right before left: each arm gives way to the one on its right
+    ("cross_rbl", [("N_S", "W_E"), ("W_E", "S_N"), ("S_N", "E_W"), ("E_W", "N_S")],
+     [("W_E", "N_S"), ("S_N", "W_E"), ("E_W", "S_N"), ("N_S", "E_W")]),
+])
+def test_right_of_way_comes_from_the_nets_request_rows(name, yields, has_way):
+    from arena.junction import net_geometry
+
+    geometry = net_geometry(arena.load_scenario(name).net_file)
+    for route, other in yields:
+        assert geometry.must_yield(_movement(route), _movement(other)), (route, other)
+    for route, other in has_way:
+        assert not geometry.must_yield(_movement(route), _movement(other)), (route, other)
+    major = [_movement(r) for r in ("W_E", "E_W", "W_S", "E_N")]
+    if name == "cross_priority":  # straight on and right turns of the major road yield to nothing
+        assert not any(geometry.must_yield(m, _movement(o)) for m in major
+                       for o in ("N_S", "S_N", "N_E", "S_W", "E_S", "W_N", "N_W", "S_E"))

@@ -297,7 +297,9 @@ def test_behaviour_cloning_makes_the_policy_agree_with_its_teacher(tmp_path):
 
 
 def test_teacher_params_reach_the_teacher_and_bad_ones_are_refused(make_env):
-    from egos.policies import make_policy
+    import dataclasses
+
+    from egos.policies import env_settings, make_policy
     from egos.rule_based import REQUIRED_OBSERVATION
 
     env = make_env(n_egos=1, observation=dict(REQUIRED_OBSERVATION))
@@ -307,11 +309,27 @@ def test_teacher_params_reach_the_teacher_and_bad_ones_are_refused(make_env):
         make_policy("cam_trusting", env, np.random.default_rng(0), {"margin": 3.5})
     with pytest.raises(ValueError, match="keep_speed takes no parameters"):
         make_policy("keep_speed", env, np.random.default_rng(0), {"margin_s": 3.5})
+    # the same variant by name alone (how egos.evaluate takes it); its records carry the name
+    named = make_policy("cam_trusting:margin_s=3.5:right_of_way=true", env, np.random.default_rng(0))
+    assert named.params == dataclasses.replace(careful.params, right_of_way=True)
+    assert named.name == "cam_trusting:margin_s=3.5:right_of_way=true"
+    for bad, message in (("cam_trusting:margin=3", "no parameter 'margin'"), ("cam_trusting:margin_s", "field=value"),
+                         ("cam_trusting:margin_s=wide", "number or true/false"),
+                         ("cam_trusting:right_of_way=2", "expected true or false")):
+        with pytest.raises(ValueError, match=message):
+            env_settings(bad)
 
     config = load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.teacher_params": {"margin_s": 3.0}})
     assert dict(config.pretrain.teacher_params) == {"margin_s": 3.0}
-    with pytest.raises(arena.ConfigError, match="pretrain.teacher_params: unknown parameter 'margin'"):
+    with pytest.raises(arena.ConfigError, match="pretrain.teacher_params: cam_trusting has no parameter 'margin'"):
         load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.teacher_params": {"margin": 3.0}})
+    # a switch takes true or false, a number a number: each mix-up names the parameter
+    config = load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.teacher_params": {"right_of_way": True}})
+    assert make_policy("cam_trusting", env, np.random.default_rng(0), config.pretrain.teacher_params).params.right_of_way
+    with pytest.raises(arena.ConfigError, match="'right_of_way': expected true or false, got 1"):
+        load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.teacher_params": {"right_of_way": 1}})
+    with pytest.raises(ValueError, match="'margin_s': expected a number, got True"):
+        make_policy("cam_trusting", env, np.random.default_rng(0), {"margin_s": True})
     with pytest.raises(arena.ConfigError, match="pretrain.teacher_params: only the cam_trusting teacher"):
         load_config(None, {"pretrain.teacher": "keep_speed", "pretrain.teacher_params": {"margin_s": 3.0}})
 
