@@ -92,28 +92,44 @@ class SlotSetExtractor(BaseFeaturesExtractor):
         return th.cat([self.own(own.reshape(batch, -1)), pooled], dim=1)
 
 
-def policy_kwargs(net_arch, extractor: str, layout: dict, hidden=(64, 64)) -> dict:
-    """SB3 ``policy_kwargs`` for an MLP head ``net_arch`` on the encoder ``extractor`` (see EXTRACTORS)."""
+def policy_kwargs(net_arch, extractor: str, layout: dict, hidden=(64, 64), shared: bool = True) -> dict:
+    """SB3 ``policy_kwargs`` for an MLP head ``net_arch`` on the encoder ``extractor`` (see EXTRACTORS);
+    ``shared`` False gives the value function an encoder of its own."""
     if extractor not in EXTRACTORS:
         raise ValueError(f"extractor: must be one of {EXTRACTORS}, got {extractor!r}")
     kwargs: dict = {"net_arch": list(net_arch)}
     if extractor == "slot_set":
         kwargs["features_extractor_class"] = SlotSetExtractor
         kwargs["features_extractor_kwargs"] = SlotSetExtractor.spec_of(layout, hidden)
+    if not shared:
+        kwargs["share_features_extractor"] = False
     return kwargs
 
 
 def extractor_meta(policy) -> dict | None:
-    """The encoder of an SB3 policy as plain data for a checkpoint (None: SB3's flat one)."""
+    """The encoder of an SB3 policy as plain data for a checkpoint (None: SB3's flat one, shared
+    by the policy and the value function)."""
+    shared = getattr(policy, "share_features_extractor", True)
     if getattr(policy, "features_extractor_class", None) is SlotSetExtractor:
-        return {"class": "slot_set", "kwargs": dict(policy.features_extractor_kwargs)}
-    return None
+        meta = {"class": "slot_set", "kwargs": dict(policy.features_extractor_kwargs)}
+    elif not shared:
+        meta = {"class": "flat"}
+    else:
+        return None
+    if not shared:
+        meta["shared"] = False
+    return meta
 
 
 def extractor_kwargs(meta: dict | None) -> dict:
     """``policy_kwargs`` entries that rebuild the encoder a checkpoint's metadata names."""
     if not meta:
         return {}
-    if meta.get("class") != "slot_set":
+    if meta.get("class") not in EXTRACTORS:
         raise ValueError(f"unknown feature extractor {meta.get('class')!r}; known: {EXTRACTORS}")
-    return {"features_extractor_class": SlotSetExtractor, "features_extractor_kwargs": dict(meta["kwargs"])}
+    kwargs: dict = {}
+    if meta["class"] == "slot_set":
+        kwargs = {"features_extractor_class": SlotSetExtractor, "features_extractor_kwargs": dict(meta["kwargs"])}
+    if meta.get("shared", True) is False:
+        kwargs["share_features_extractor"] = False
+    return kwargs

@@ -53,6 +53,10 @@ class PPOConfig:
     (each vehicle slot through one shared network, max-pooled; needs the "present" field)."""
     extractor_hidden: tuple[int, ...] = (64, 64)
     """Hidden sizes of the "slot_set" encoder's per-slot and own-slot networks."""
+    share_features_extractor: bool = True
+    """False: the value function gets an encoder of its own, so its losses (large where the
+    collision weight is large) do not reshape the features the policy acts on; costs a second
+    encoder's compute."""
     reward_scale: float = 1.0
     """The learner sees rewards times this (episode returns are logged unscaled). Eq. 4's
     +-100 give value losses of ~1e3 whose gradients swamp the policy's under SB3's global
@@ -153,7 +157,8 @@ def make_model(config: TrainConfig, env, tensorboard: Path):
         return SharedPPO(env, n_steps=p.n_steps, batch_size=p.batch_size, n_epochs=p.n_epochs,
                          learning_rate=p.learning_rate, gamma=p.gamma, gae_lambda=p.gae_lambda, ent_coef=p.ent_coef,
                          clip_range=p.clip_range, reward_scale=p.reward_scale,
-                         policy_kwargs=policy_kwargs(p.net_arch, p.extractor, env.layout.describe(), p.extractor_hidden),
+                         policy_kwargs=policy_kwargs(p.net_arch, p.extractor, env.layout.describe(), p.extractor_hidden,
+                                                     p.share_features_extractor),
                          **common)
     d = config.dqn
     return SharedDQN(env, learning_rate=d.learning_rate, buffer_size=d.buffer_size, learning_starts=d.learning_starts,

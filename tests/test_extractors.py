@@ -70,11 +70,12 @@ def test_slot_set_needs_the_present_field():
         env.close()
 
 
-def test_slot_set_checkpoint_round_trip_gives_identical_actions(tmp_path):
+@pytest.mark.parametrize("extractor,shared", [("slot_set", True), ("slot_set", False), ("flat", False)])
+def test_encoder_checkpoint_round_trip_gives_identical_actions_and_values(tmp_path, extractor, shared):
     env = arena.parallel_env(n_egos=2, observation=OBSERVATION)
     try:
         model = SharedPPO(env, n_steps=32, batch_size=32, n_epochs=1, seed=0, reward_scale=0.01,
-                          policy_kwargs=policy_kwargs([32], "slot_set", env.layout.describe(), [16, 16]))
+                          policy_kwargs=policy_kwargs([32], extractor, env.layout.describe(), [16, 16], shared=shared))
         model.learn(total_timesteps=64)
         path = save_checkpoint(model.policy, tmp_path / "policy", algorithm="ppo",
                                observation_layout=env.layout.describe(), config={"env": {"observation": OBSERVATION}})
@@ -82,9 +83,15 @@ def test_slot_set_checkpoint_round_trip_gives_identical_actions(tmp_path):
         batch = np.stack([observations[a] for a in sorted(observations)])
         actions, _ = model.policy.predict(batch, deterministic=True)
         policy, meta = load_policy(path)
-        assert meta["features_extractor"]["class"] == "slot_set"
-        assert isinstance(policy.features_extractor, SlotSetExtractor)
+        assert meta["features_extractor"]["class"] == extractor
+        assert isinstance(policy.features_extractor, SlotSetExtractor) is (extractor == "slot_set")
         assert np.array_equal(policy.predict(batch, deterministic=True)[0], actions)
+        # a value function with an encoder of its own comes back as one, with its own weights
+        assert policy.share_features_extractor is shared and meta["features_extractor"].get("shared", True) is shared
+        if not shared:
+            assert policy.vf_features_extractor is not policy.pi_features_extractor
+        obs_tensor = th.as_tensor(batch)
+        assert th.equal(policy.predict_values(obs_tensor), model.policy.predict_values(obs_tensor))
         ego = LearnedEgo(path, env=env)
         assert ego.act({a: observations[a] for a in sorted(observations)}) == \
             {a: int(x) for a, x in zip(sorted(observations), actions)}
