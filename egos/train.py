@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from tqdm import tqdm
 
 import arena
@@ -57,6 +57,10 @@ class PPOConfig:
     """False: the value function gets an encoder of its own, so its losses (large where the
     collision weight is large) do not reshape the features the policy acts on; costs a second
     encoder's compute."""
+    critic_warmup_steps: int = 0
+    """Agent steps at the start during which only the value function learns (the policy's head,
+    and its encoder when not shared, are frozen): a warm-started policy is then not pushed
+    around by advantages from a critic that has not yet seen its own returns."""
     reward_scale: float = 1.0
     """The learner sees rewards times this (episode returns are logged unscaled). Eq. 4's
     +-100 give value losses of ~1e3 whose gradients swamp the policy's under SB3's global
@@ -66,6 +70,7 @@ class PPOConfig:
         _require(self.n_steps > 1, "ppo.n_steps", f"must be > 1, got {self.n_steps}")
         _require(self.extractor in EXTRACTORS, "ppo.extractor", f"must be one of {EXTRACTORS}, got {self.extractor!r}")
         _require(self.reward_scale > 0, "ppo.reward_scale", f"must be positive, got {self.reward_scale}")
+        _require(self.critic_warmup_steps >= 0, "ppo.critic_warmup_steps", f"must be >= 0, got {self.critic_warmup_steps}")
         _require(self.batch_size > 1, "ppo.batch_size", f"must be > 1, got {self.batch_size}")
         _require(0 < self.gamma <= 1, "ppo.gamma", f"must be in (0, 1], got {self.gamma}")
 
@@ -147,6 +152,35 @@ class TrainingProgress(BaseCallback):
         self.bar.close()
 
 
+class CriticWarmup(BaseCallback):
+    """Freezes the actor's own weights (action head, policy MLP, and its encoder when the value
+    function has one of its own) until ``steps`` agent steps have passed; PPO's updates then
+    fit only the critic. Adam skips parameters without gradients, so nothing else changes."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+        self.frozen: list[th.nn.Parameter] = []
+
+    def _on_training_start(self) -> None:
+        policy = self.model.policy
+        modules = [policy.mlp_extractor.policy_net, policy.action_net]
+        if not policy.share_features_extractor:
+            modules.append(policy.pi_features_extractor)
+        self.frozen = [q for module in modules for q in module.parameters() if q.requires_grad]
+        for q in self.frozen:
+            q.requires_grad_(False)
+
+    def _on_step(self) -> bool:
+        # thawed on the first step after the warm-up, so the update on a rollout that ends
+        # exactly at ``steps`` is still the critic's alone
+        if self.frozen and self.model.num_timesteps > self.steps:
+            for q in self.frozen:
+                q.requires_grad_(True)
+            self.frozen = []
+        return True
+
+
 def make_model(config: TrainConfig, env, tensorboard: Path):
     """The shared-policy learner for ``config.algorithm``."""
     common = {"seed": config.seed, "episode_seed": config.seed, "tensorboard_log": str(tensorboard), "verbose": 0}
@@ -216,8 +250,10 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
             warm_start(model, env, config, run_dir)
             save(0)  # the cloned policy before PPO touches it
 
-        model.learn(total_timesteps=config.budget, callback=TrainingProgress(config.budget, config.checkpoint_every, save),
-                    tb_log_name=config.algorithm)
+        callbacks = [TrainingProgress(config.budget, config.checkpoint_every, save)]
+        if config.algorithm == "ppo" and config.ppo.critic_warmup_steps > 0:
+            callbacks.append(CriticWarmup(config.ppo.critic_warmup_steps))
+        model.learn(total_timesteps=config.budget, callback=CallbackList(callbacks), tb_log_name=config.algorithm)
         save(model.num_timesteps)
     finally:
         env.close()

@@ -296,6 +296,38 @@ def test_behaviour_cloning_makes_the_policy_agree_with_its_teacher(tmp_path):
         load_config(None, {"algorithm": "dqn", "pretrain.teacher": "cam_trusting"})
 
 
+@pytest.mark.parametrize("shared", [True, False])
+def test_critic_warmup_moves_only_the_value_function_until_it_ends(tmp_path, shared):
+    settings = {"checkpoint_every": 64, "ppo.n_steps": 32, "ppo.batch_size": 32, "ppo.n_epochs": 2,
+                "ppo.reward_scale": 0.01, "ppo.share_features_extractor": shared, "ppo.extractor": "slot_set",
+                "ppo.extractor_hidden": [16], "ppo.net_arch": [16], "pretrain.teacher": "cam_trusting",
+                "pretrain.episodes": 1, "pretrain.epochs": 1,
+                "env.observation": {"extra_fields": ["heading", "signals", "present"]}}
+
+    def changed(run_dir):
+        """Per part of the policy: did PPO move it from the clone (step 0) to the end?"""
+        checkpoints = run_dir / "checkpoints"
+        clone = load_policy(checkpoints / "step-000000000")[0].state_dict()
+        final = load_policy(checkpoints / json.loads((checkpoints / "latest.json").read_text())["checkpoint"])[0].state_dict()
+        parts = {"action_net": "action_net.", "policy_mlp": "mlp_extractor.policy_net.",
+                 "value_net": "value_net.", "value_mlp": "mlp_extractor.value_net."}
+        if not shared:  # (a shared encoder learns from the value loss either way)
+            parts.update(policy_encoder="pi_features_extractor.", value_encoder="vf_features_extractor.")
+        return {part: any(not th.equal(clone[k], final[k]) for k in clone if k.startswith(prefix))
+                for part, prefix in parts.items()}
+
+    during = changed(train(load_config(None, {**settings, "budget": 128, "ppo.critic_warmup_steps": 128}),
+                           tmp_path / "during"))
+    assert during.pop("value_net") and during.pop("value_mlp")
+    assert during.pop("value_encoder", True)
+    assert not any(during.values()), during  # every actor part as cloned
+    after = changed(train(load_config(None, {**settings, "budget": 128, "ppo.critic_warmup_steps": 64}),
+                          tmp_path / "after"))
+    assert after["action_net"] and after["policy_mlp"] and after.get("policy_encoder", True)
+    with pytest.raises(arena.ConfigError, match="ppo.critic_warmup_steps"):
+        load_config(None, {"ppo.critic_warmup_steps": -1})
+
+
 def test_teacher_params_reach_the_teacher_and_bad_ones_are_refused(make_env):
     import dataclasses
 
