@@ -379,3 +379,40 @@ def test_learners_without_tensorboard_and_closed_sims_leave_nothing_in_the_temp_
     env.close()
     left = sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(("SB3-", "arena-sumo-")))
     assert left == []  # no SB3-<time> folders, no SUMO log
+
+
+def test_cloning_learning_rate_falls_geometrically_to_its_end(monkeypatch):
+    import gymnasium
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    from egos import pretrain
+    from egos.pretrain import Demonstrations, PretrainConfig, clone
+
+    seen = []
+
+    class RecordingAdam(th.optim.Adam):
+        def step(self, *args, **kwargs):
+            seen.append(self.param_groups[0]["lr"])
+            return super().step(*args, **kwargs)
+
+    monkeypatch.setattr(pretrain.th.optim, "Adam", RecordingAdam)
+    rng = np.random.default_rng(0)
+    observations = rng.normal(size=(64, 4)).astype(np.float32)
+    demos = Demonstrations(observations, observations[:, :3].argmax(1), rng.normal(size=64).astype(np.float32), {})
+
+    def fit(**settings):
+        seen.clear()
+        th.manual_seed(0)
+        policy = ActorCriticPolicy(gymnasium.spaces.Box(-np.inf, np.inf, (4,), np.float32), gymnasium.spaces.Discrete(3),
+                                   lr_schedule=lambda _: 0.0, net_arch=[8])
+        clone(policy, demos, PretrainConfig(epochs=3, batch_size=32, learning_rate=1e-3, **settings), seed=0)
+        return policy.state_dict(), list(seen)
+
+    constant, rates = fit()
+    assert rates == [1e-3] * 6  # 3 epochs of 2 batches
+    same, _ = fit(learning_rate_end=1e-3)
+    assert all(th.equal(constant[k], same[k]) for k in constant)  # the default path is unchanged
+    _, rates = fit(learning_rate_end=1e-5)
+    assert rates[:2] == [1e-3] * 2 and rates[2:4] == pytest.approx([1e-4] * 2) and rates[4:] == pytest.approx([1e-5] * 2)
+    with pytest.raises(arena.ConfigError, match="pretrain.learning_rate_end"):
+        load_config(None, {"pretrain.learning_rate_end": 1e-2})
