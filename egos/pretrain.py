@@ -64,9 +64,8 @@ class PretrainConfig:
     learning_rate: float = 1e-3
     learning_rate_end: float | None = None
     """None: every epoch at ``learning_rate``; a rate: it falls geometrically from
-    ``learning_rate`` in the first epoch to this in the last (a finer fit at the end:
-    20 more epochs at 3e-4 after 20 at 1e-3 took a clone from 0.949 to 0.965 agreement and
-    from 0.040 to 0.018 collisions)."""
+    ``learning_rate`` in the first epoch to this in the last: a finer fit at the end, which
+    raises the agreement with the teacher (README, *Learned egos*)."""
     value_coef: float = 0.5
     """Weight of the value head's squared error against the demonstrations' returns."""
     dagger_rounds: int = 0
