@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -416,3 +417,18 @@ def test_cloning_learning_rate_falls_geometrically_to_its_end(monkeypatch):
     assert rates[:2] == [1e-3] * 2 and rates[2:4] == pytest.approx([1e-4] * 2) and rates[4:] == pytest.approx([1e-5] * 2)
     with pytest.raises(arena.ConfigError, match="pretrain.learning_rate_end"):
         load_config(None, {"pretrain.learning_rate_end": 1e-2})
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).parent.parent / "configs").glob("*.json")), ids=lambda p: p.name)
+def test_every_committed_config_loads(path):
+    """The configs the README names parse with their own loader (unknown keys would be errors)."""
+    from arena.config import config_from_dict
+    from egos.sweep import SweepConfig
+    from league.config import load_league_config
+
+    if path.name.startswith("league_"):
+        load_league_config(path)
+    elif path.name.startswith("fig2_"):
+        config_from_dict(SweepConfig, json.loads(path.read_text()))
+    else:
+        load_config(path, {})
