@@ -77,14 +77,13 @@ class NetGeometry:
         Link k is the k-th of the junction's ``intLanes``, the first of them on the movement's
         chain of internal lanes (a left turn that waits inside the junction continues on a second
         internal lane, which is the one listed)."""
-        links: dict[int, tuple[str, str]] = {}
-        responses: dict[int, str] = {}
+        out: dict[tuple[str, str], set[tuple[str, str]]] = {}
         for junction in root.iter("junction"):
             if junction.get("type") in ("internal", "dead_end"):
                 continue
+            # link indices are per junction, so each junction's rows are read against its own links
             internal = {lane: k for k, lane in enumerate(junction.get("intLanes", "").split())}
-            for request in junction.iter("request"):
-                responses[int(request.get("index"))] = request.get("response")
+            links: dict[int, tuple[str, str]] = {}
             for (in_edge, out_edge), lanes in self._connections.items():
                 for _, _, via in lanes:
                     lane = via
@@ -92,10 +91,12 @@ class NetGeometry:
                         lane = self._via.get((self.lane_edge[lane], out_edge))
                     if lane is not None:
                         links[internal[lane]] = (in_edge, out_edge)
-        out: dict[tuple[str, str], set[tuple[str, str]]] = {movement: set() for movement in links.values()}
-        for k, response in responses.items():
-            if k in links:
-                out[links[k]].update(links[j] for j, bit in enumerate(reversed(response)) if bit == "1" and j in links)
+            for movement in links.values():
+                out.setdefault(movement, set())
+            for request in junction.iter("request"):
+                k, response = int(request.get("index")), request.get("response")
+                if k in links:
+                    out[links[k]].update(links[j] for j, bit in enumerate(reversed(response)) if bit == "1" and j in links)
         return {movement: frozenset(foes) for movement, foes in out.items()}
 
     def must_yield(self, movement: tuple[str, str], other: tuple[str, str]) -> bool:

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch as th
 from tqdm import tqdm
 
 import arena
@@ -69,8 +70,6 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
     cell again (a resumed sweep) replaces its records instead of adding a second copy.
     ``ego_arms`` restricts the arms the egos start on (e.g. the minor road), as EnvConfig.ego_arms.
     """
-    import torch as th
-
     # One torch thread: a learned ego's forward pass is tiny, and a second thread that spins
     # against SUMO or another run on the other core costs ~10x (measured: 3 s per episode).
     th.set_num_threads(1)

@@ -54,8 +54,7 @@ def parse_policy(spec: str) -> tuple[str, dict[str, Any]]:
 def env_settings(name: str) -> dict:
     """The env settings a policy needs ({} for any): a checkpoint's observation layout is its own,
     the CAM-trusting ego needs heading, signals and presence, SUMO's driver needs the wheel."""
-    check_policy(name)
-    name, _ = parse_policy(name)
+    name, _ = check_policy(name)
     if _is_checkpoint(name):
         return {"observation": dict(read_meta(name)["config"]["env"]["observation"])}
     if name == "cam_trusting":
@@ -65,7 +64,9 @@ def env_settings(name: str) -> dict:
     return {}
 
 
-def check_policy(spec: str) -> None:
+def check_policy(spec: str) -> tuple[str, dict[str, Any]]:
+    """The policy's name and the parameters its name carries (``parse_policy``), after checking
+    both: an unknown name or parameter is a ValueError, a folder without meta.json a CheckpointError."""
     name, params = parse_policy(spec)
     if params:
         try:
@@ -76,13 +77,13 @@ def check_policy(spec: str) -> None:
         if Path(name).exists():
             raise CheckpointError(f"policy: {name} is not a checkpoint folder (no meta.json)")
         raise ValueError(f"policy: unknown ego policy {name!r}; choose from {list(POLICIES)} or a checkpoint folder")
+    return name, params
 
 
 def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, Any] | None = None):
     """The policy ``name`` for ``env``; ``params`` (only for "cam_trusting") are
     :class:`CamTrustingParams` fields, e.g. {"margin_s": 3.0}."""
-    check_policy(name)
-    spec, (name, in_name) = name, parse_policy(name)
+    spec, (name, in_name) = name, check_policy(name)
     params = {**in_name, **(params or {})}
     if params and name != "cam_trusting":
         raise ValueError(f"policy: {name} takes no parameters, got {sorted(params)}")
