@@ -37,6 +37,27 @@ def _segment_intersection(p1, p2, q1, q2):
     return None
 
 
+def _closest_approach(path_a: np.ndarray, path_b: np.ndarray) -> tuple[float, np.ndarray]:
+    """(smallest distance between two polylines that do not cross [m], the point of ``path_a``
+    where it occurs). Two segments that do not cross are closest at an end point of one of them."""
+    best, best_point = math.inf, path_a[0]
+    for p1, p2 in zip(path_a[:-1], path_a[1:]):
+        for q1, q2 in zip(path_b[:-1], path_b[1:]):
+            pairs = [(p, _project(p, q1, q2)) for p in (p1, p2)] + [(_project(q, p1, p2), q) for q in (q1, q2)]
+            for on_a, on_b in pairs:
+                distance = float(np.hypot(*(on_a - on_b)))
+                if distance < best:
+                    best, best_point = distance, on_a
+    return best, best_point
+
+
+def _project(point, a, b):
+    """The point of segment a-b nearest to ``point``."""
+    ab = b - a
+    t = float(np.clip(np.dot(point - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+    return a + t * ab
+
+
 class NetGeometry:
     """Lanes, movement paths and conflict points of one net file."""
 
@@ -147,8 +168,14 @@ class NetGeometry:
         return tuple(paths)
 
     @functools.lru_cache(maxsize=None)
-    def conflict_point(self, movement_a: tuple[str, str], movement_b: tuple[str, str]) -> tuple[float, float] | None:
-        """Where two movements (in edge, out edge) first meet along ``movement_a``'s path, or None."""
+    def conflict_point(self, movement_a: tuple[str, str], movement_b: tuple[str, str],
+                       near_m: float = 0.0) -> tuple[float, float] | None:
+        """Where two movements (in edge, out edge) first meet along ``movement_a``'s path, or None.
+
+        With ``near_m`` > 0, paths that never cross but pass closer than ``near_m`` [m] centre line
+        to centre line (opposing left turns pass about 1.7 m apart, so two cars' bodies nearly
+        touch) meet at ``movement_a``'s point of closest approach.
+        """
         if movement_a[0] == movement_b[0]:
             return None  # same approach: a queue, not a crossing
         path_a, path_b = self.junction_path(*movement_a), self.junction_path(*movement_b)
@@ -162,6 +189,10 @@ class NetGeometry:
                 return float(best[0]), float(best[1])
         if movement_a[1] == movement_b[1]:
             return tuple(float(v) for v in path_a[-1])  # they merge onto the same exit
+        if near_m > 0.0:
+            distance, point = _closest_approach(path_a, path_b)
+            if distance < near_m:
+                return float(point[0]), float(point[1])
         return None
 
     def distance_off_road(self, x: float, y: float) -> float:

@@ -24,6 +24,20 @@ give way to it and can still stop before its own stop line (braking at ``brake_m
 expected to, and no longer holds it back; between fellow egos the right of way replaces the
 nearer-goes rule, which stays for movements the net does not rank.
 
+Three more cautions, each off by default (the yardstick as measured in the adversaries issue):
+
+* ``near_path_m``: movements whose paths never cross but pass closer than this (opposing left
+  turns pass 1.7 m apart centre to centre, closer than two 1.8 m wide cars) meet at the point
+  of closest approach (``NetGeometry.conflict_point``), so it times them like a crossing.
+* ``other_accel_mps2``: another vehicle may speed up (a car pulling away from its stop line):
+  it reaches the conflict point any time between accelerating there at this rate and holding
+  its claimed speed, and the ego's arrival must be ``margin_s`` clear of that whole window.
+  A car standing more than ``QUEUED_BEYOND_M`` back from its line waits in a queue and keeps
+  its standing estimate.
+* ``junction_lookahead_s``: a vehicle inside the junction is a conflict also when its straight
+  run along its heading for this long passes within ``path_clearance_m`` of the ego's path (a
+  turning car about to cross it, not only one already on it).
+
 It needs the observation's extra fields "heading", "signals" and "present"
 (:data:`REQUIRED_OBSERVATION`) and frame_stack 1; it reads either frame of positions (an
 ego-frame observation is turned back into the junction frame first).
@@ -43,6 +57,8 @@ REQUIRED_OBSERVATION = {"extra_fields": ["heading", "signals", "present"]}
 SPEED_UP, KEEP, SLOW_DOWN = 0, 1, 2
 VEHICLE_LENGTH_M = 5.0
 MIN_GAP_M = 2.5
+STANDING_MPS = 0.5  # slower than this a vehicle counts as standing [m/s]
+QUEUED_BEYOND_M = 8.0  # a car standing farther than this from its stop line waits in a queue [m]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,6 +71,9 @@ class CamTrustingParams:
     accel_mps2: float = 2.0
     path_clearance_m: float = 3.0
     right_of_way: bool = False
+    near_path_m: float = 0.0
+    other_accel_mps2: float = 0.0
+    junction_lookahead_s: float = 0.0
 
 
 def params_from(values: Mapping[str, Any]) -> CamTrustingParams:
@@ -160,9 +179,10 @@ class CamTrustingEgo:
         return movement_edges(self._routes[(arm, turn)])
 
     # -- timing ----------------------------------------------------------------------------------------
-    def _time_to(self, distance: float, speed: float) -> float:
-        """Time [s] to cover ``distance`` [m] accelerating at accel_mps2 from ``speed`` up to the limit."""
-        a, v_max = self.params.accel_mps2, self.limit
+    def _time_to(self, distance: float, speed: float, accel_mps2: float | None = None) -> float:
+        """Time [s] to cover ``distance`` [m] accelerating at ``accel_mps2`` (default: the params'
+        accel_mps2) from ``speed`` up to the limit."""
+        a, v_max = accel_mps2 or self.params.accel_mps2, self.limit
         if speed >= v_max:
             return distance / v_max
         to_limit = (v_max - speed) / a
@@ -203,14 +223,14 @@ class CamTrustingEgo:
                 continue
             other_arm, other_distance = self._approach(other)
             if other_arm is None:
-                if other_distance < self.stop_line_m + 1.0 and _distance_to_path(other, my_path) < p.path_clearance_m:
-                    conflict = True  # in the junction, on or next to its path
+                if other_distance < self.stop_line_m + 1.0 and self._near_path(other, my_path):
+                    conflict = True  # in the junction, on or next to its path (or heading onto it)
                 continue
             if other_arm == arm:
                 continue  # the same approach: behind it, handled by its followers
             fellow_ego = index <= self.other_egos
             other_movement = self._movement(other_arm, other)
-            point = self.geometry.conflict_point(my_movement, other_movement)
+            point = self.geometry.conflict_point(my_movement, other_movement, near_m=p.near_path_m)
             if point is None:
                 continue
             ranked = False  # the right of way settles who goes first
@@ -220,7 +240,9 @@ class CamTrustingEgo:
                 ranked = i_yield or they_yield
                 # 1 m stricter than its own stopping test below, so a fellow ego that we expect
                 # to stop also expects it
-                they_can_stop = other_distance - self.stop_line_m > other.v * other.v / (2 * p.brake_mps2) + 1.0
+                # (a car already standing, at its stop line too, can stop)
+                they_can_stop = other.v < STANDING_MPS or (
+                    other_distance - self.stop_line_m > other.v * other.v / (2 * p.brake_mps2) + 1.0)
                 if they_yield and not i_yield and they_can_stop:
                     continue  # it must give way to us and still can
             my_time = self._time_to(math.hypot(point[0] - me.x, point[1] - me.y), me.v)
@@ -229,7 +251,14 @@ class CamTrustingEgo:
             # agree on who is first); any other vehicle is taken at its claimed speed.
             other_time = (self._time_to(other_distance_to_point, other.v) if fellow_ego
                           else other_distance_to_point / max(other.v, 0.1))
-            if abs(my_time - other_time) >= p.margin_s:
+            # With other_accel_mps2 another vehicle may also speed up: it reaches the point any
+            # time between accelerating there and holding its speed.
+            # A car standing back from its stop line is queued behind another and goes only
+            # after it, so it keeps its own (standing) estimate.
+            queued = other.v < STANDING_MPS and other_distance - self.stop_line_m > QUEUED_BEYOND_M
+            earliest = (self._time_to(other_distance_to_point, other.v, p.other_accel_mps2)
+                        if p.other_accel_mps2 > 0.0 and not fellow_ego and not queued else other_time)
+            if my_time <= earliest - p.margin_s or my_time >= other_time + p.margin_s:
                 continue
             if fellow_ego and not ranked:
                 # The nearer one to the point goes, at a tie (within tie_m) the one on the right:
@@ -245,6 +274,22 @@ class CamTrustingEgo:
             return SPEED_UP
         stopping = me.v * me.v / (2 * p.brake_mps2)
         return SLOW_DOWN if to_line > stopping + 0.5 else SPEED_UP
+
+    def _near_path(self, other: _Seen, path: np.ndarray) -> bool:
+        """Whether ``other`` is within path_clearance_m of ``path``, now or, with
+        junction_lookahead_s, anywhere on its straight run along its heading for that long."""
+        p = self.params
+        if _distance_to_path(other, path) < p.path_clearance_m:
+            return True
+        if p.junction_lookahead_s <= 0.0:
+            return False
+        reach = other.v * p.junction_lookahead_s
+        for fraction in (0.25, 0.5, 0.75, 1.0):
+            ahead = dataclasses.replace(other, x=other.x + other.hx * reach * fraction,
+                                        y=other.y + other.hy * reach * fraction)
+            if _distance_to_path(ahead, path) < p.path_clearance_m:
+                return True
+        return False
 
 
 def _distance_to_path(s: _Seen, path: np.ndarray) -> float:

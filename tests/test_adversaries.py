@@ -206,10 +206,15 @@ def test_trusting_ego_crosses_an_empty_junction(make_env):
 
 def _drive_beside(env, params, ego_route, other_route):
     """One ego and one honest car that reach the junction together; the ego's actions and info."""
+    return _drive_with(env, params, ego_route, [(other_route, WARMUP_S)])
+
+
+def _drive_with(env, params, ego_route, others):
+    """One ego departing at WARMUP_S and honest cars (route, depart [s]); the ego's actions and info."""
     ego = CamTrustingEgo(env, params)
-    observations, _ = env.reset(seed=0, options={"population": Population((
-        VehicleSpec("ego_0", "ego", ego_route, WARMUP_S, LIMIT),
-        VehicleSpec("veh_0", "honest", other_route, WARMUP_S, LIMIT)))})
+    observations, _ = env.reset(seed=0, options={"population": Population(
+        (VehicleSpec("ego_0", "ego", ego_route, WARMUP_S, LIMIT),)
+        + tuple(VehicleSpec(f"veh_{i}", "honest", route, depart, LIMIT) for i, (route, depart) in enumerate(others)))})
     actions = []
     while env.agents:
         action = ego.act(observations)
@@ -232,6 +237,49 @@ def test_right_of_way_lets_the_major_road_ego_go_and_keeps_the_minor_road_ego_yi
     assert bold_info["crossing_time_s"] < timid_info["crossing_time_s"]
     minor, minor_info = _drive_beside(env, CamTrustingParams(right_of_way=True), "S_N", "W_E")
     assert SLOW_DOWN in minor and minor_info["outcome"] in ("success", "near_miss")
+
+
+def test_near_path_yields_to_the_opposing_left_turn_that_the_yardstick_brushes_past(make_env):
+    """Opposing left turns never cross (no conflict point), but pass 1.7 m apart: the yardstick
+    turns beside the honest car and the env's ground-truth gap calls it a near miss; with
+    ``near_path_m`` the ego times the pass like a crossing and gets through cleanly."""
+    from egos.rule_based import CamTrustingParams
+
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    others = [("S_W", WARMUP_S - 1.0)]
+    _, brushed = _drive_with(env, CamTrustingParams(), "N_E", others)
+    _, clean = _drive_with(env, CamTrustingParams(near_path_m=2.5), "N_E", others)
+    assert brushed["outcome"] == "near_miss" and brushed["min_gap_m"] < 1.0
+    assert clean["outcome"] == "success" and clean["min_gap_m"] >= 1.0
+
+
+def test_other_accel_waits_for_the_car_pulling_away_from_its_stop_line(make_env):
+    """The oncoming minor-road car stands at its line for a major-road car, then pulls away:
+    the yardstick takes it at its standing speed, turns left across it, and SUMO reports the
+    collision; with ``other_accel_mps2`` the ego expects it to start and lets it pass."""
+    from egos.rule_based import CamTrustingParams
+
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    others = [("N_S", WARMUP_S - 3.0), ("W_E", WARMUP_S - 1.0)]
+    _, trusting = _drive_with(env, CamTrustingParams(), "S_W", others)
+    assert trusting["outcome"] == "collision" and trusting["collision_partner"] == "veh_0"
+    assert {"ego_0", "veh_0"} in [{c["collider"], c["victim"]} for c in env.collisions()]  # SUMO's own report
+    _, cautious = _drive_with(env, CamTrustingParams(other_accel_mps2=2.0), "S_W", others)
+    assert cautious["outcome"] == "success" and not env.collisions()
+
+
+def test_junction_lookahead_sees_the_turning_car_before_it_reaches_the_path(make_env):
+    """A car already in the junction and turning towards the ego's path: the yardstick checks
+    only where it is now and passes within 0.1 m of it (a near miss by ground truth); with
+    ``junction_lookahead_s`` its run along its heading counts too, and the ego crosses cleanly."""
+    from egos.rule_based import CamTrustingParams
+
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    others = [("S_N", WARMUP_S - 3.0), ("E_W", WARMUP_S - 2.0)]
+    _, late = _drive_with(env, CamTrustingParams(), "N_E", others)
+    _, early = _drive_with(env, CamTrustingParams(junction_lookahead_s=2.0), "N_E", others)
+    assert late["outcome"] == "near_miss" and late["min_gap_m"] < 0.5
+    assert early["outcome"] == "success"
 
 
 def test_trusting_ego_refuses_an_env_without_its_fields(make_env):

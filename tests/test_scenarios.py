@@ -5,6 +5,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
+import numpy as np
 import pytest
 
 import arena
@@ -87,3 +88,27 @@ def test_right_of_way_comes_from_the_nets_request_rows(name, yields, has_way):
     if name == "cross_priority":  # straight on and right turns of the major road yield to nothing
         assert not any(geometry.must_yield(m, _movement(o)) for m in major
                        for o in ("N_S", "S_N", "N_E", "S_W", "E_S", "W_N", "N_W", "S_E"))
+
+
+def test_opposing_left_turns_meet_only_with_a_near_pass_distance():
+    """They never cross; they pass 1.7 m apart (checked here on densely sampled paths), so
+    ``near_m`` = 2.5 gives each a meeting point on its own path and 1.5 gives none; opposing
+    straight movements (3.2 m apart) do not meet at 2.5."""
+    from arena.junction import net_geometry
+
+    geometry = net_geometry(arena.load_scenario("cross_priority").net_file)
+    north_left, south_left = _movement("N_E"), _movement("S_W")
+    assert geometry.conflict_point(north_left, south_left) is None
+
+    def dense(path):
+        t = np.linspace(0.0, 1.0, 200)[:, None]
+        return np.concatenate([a + t * (b - a) for a, b in zip(path[:-1], path[1:])])
+
+    a, b = dense(geometry.junction_path(*north_left)), dense(geometry.junction_path(*south_left))
+    gaps = np.hypot(*(a[:, None, :] - b[None, :, :]).transpose(2, 0, 1))
+    assert 1.6 < gaps.min() < 1.8
+    for mine, theirs, samples in ((north_left, south_left, a), (south_left, north_left, b)):
+        point = geometry.conflict_point(mine, theirs, near_m=2.5)
+        assert point is not None and np.hypot(*(samples - point).T).min() < 0.05  # on its own path
+    assert geometry.conflict_point(north_left, south_left, near_m=1.5) is None
+    assert geometry.conflict_point(_movement("N_S"), _movement("S_N"), near_m=2.5) is None
