@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from arena.config import ConfigError, _require
@@ -76,6 +77,14 @@ class PretrainConfig:
     dagger_episodes: int = 200
     dagger_epochs: int = 5
     """Passes over all demonstrations so far in each DAgger refit (it starts from the last fit)."""
+    cloning_term_steps: int = 0
+    """Keep cloning during PPO (the demonstration term of DAPG, Rajeswaran et al. 2018): before
+    each PPO update, this many optimizer steps on the policy's cross-entropy against the teacher's
+    actions, on minibatches of ``cloning_term_batch`` drawn from the warm start's demonstrations.
+    Plain PPO from a clone wore its driving down in every run measured; this holds it near the
+    teacher while PPO works on the rest (README, *Learned egos*). 0: off. Not during a critic
+    warm-up (the actor is frozen then)."""
+    cloning_term_batch: int = 512
 
     def __post_init__(self) -> None:
         _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
@@ -88,6 +97,12 @@ class PretrainConfig:
         _require(self.dagger_rounds >= 0, "pretrain.dagger_rounds", f"must be >= 0, got {self.dagger_rounds}")
         _require(self.dagger_episodes >= 1, "pretrain.dagger_episodes", f"must be >= 1, got {self.dagger_episodes}")
         _require(self.dagger_epochs >= 1, "pretrain.dagger_epochs", f"must be >= 1, got {self.dagger_epochs}")
+        _require(self.cloning_term_steps >= 0, "pretrain.cloning_term_steps",
+                 f"must be >= 0, got {self.cloning_term_steps}")
+        _require(self.cloning_term_batch >= 1, "pretrain.cloning_term_batch",
+                 f"must be >= 1, got {self.cloning_term_batch}")
+        _require(self.cloning_term_steps == 0 or self.teacher is not None, "pretrain.cloning_term_steps",
+                 "needs a teacher (pretrain.teacher) to clone")
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
@@ -148,7 +163,7 @@ def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Genera
 
 
 def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, gamma: float,
-                   reward_scale: float = 1.0) -> dict:
+                   reward_scale: float = 1.0) -> tuple[dict, Demonstrations]:
     """Clone ``teacher`` into the SB3 actor-critic ``policy`` on ``env`` per ``config``: teacher
     demonstrations, a fit, then ``dagger_rounds`` rounds of clone-driven, teacher-labelled episodes
     and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
@@ -169,7 +184,7 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
         rounds.append({"clone_outcomes": more.outcomes, "agreement_before": agreement(policy, more)})
         demos = demos + more
         stats = clone(policy, demos, config, seed=seed + round_index + 1, epochs=config.dagger_epochs)
-    return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}
+    return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}, demos
 
 
 def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int,
@@ -205,6 +220,42 @@ def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int,
     policy.set_training_mode(False)
     stats["agreement"] = agreement(policy, demos)
     return stats
+
+
+class CloningTerm(BaseCallback):
+    """``PretrainConfig.cloning_term_steps``: before each PPO update (SB3 calls
+    ``on_rollout_end`` just before ``train``), ``steps`` optimizer steps of the policy's
+    cross-entropy against the teacher on random minibatches of ``demos``. It uses PPO's own
+    optimizer (so PPO's learning rate) and skips updates while the actor is frozen."""
+
+    def __init__(self, demos: Demonstrations, steps: int, batch_size: int, *, seed: int) -> None:
+        super().__init__()
+        self.observations = th.as_tensor(demos.observations)
+        self.actions = th.as_tensor(demos.actions)
+        self.steps, self.batch_size = steps, batch_size
+        self.generator = th.Generator().manual_seed(seed)
+        self.updates = 0
+
+    def _on_rollout_end(self) -> None:
+        policy = self.model.policy
+        if not any(q.requires_grad for q in policy.action_net.parameters()):
+            return  # a critic warm-up holds the actor still
+        policy.set_training_mode(True)
+        losses = []
+        for _ in range(self.steps):
+            batch = th.randint(0, len(self.actions), (self.batch_size,), generator=self.generator)
+            _, log_prob, _ = policy.evaluate_actions(self.observations[batch], self.actions[batch])
+            loss = -log_prob.mean()
+            policy.optimizer.zero_grad()
+            loss.backward()
+            policy.optimizer.step()
+            losses.append(loss.item())
+        policy.set_training_mode(False)
+        self.updates += 1
+        self.logger.record("train/cloning_loss", float(np.mean(losses)))
+
+    def _on_step(self) -> bool:
+        return True
 
 
 def agreement(policy, demos: Demonstrations) -> float:

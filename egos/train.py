@@ -30,7 +30,7 @@ from egos.checkpoint import save_checkpoint
 from egos.extractors import EXTRACTORS, policy_kwargs
 from egos.marl import SharedDQN, SharedPPO
 from egos.policies import make_policy
-from egos.pretrain import PretrainConfig, fit_to_teacher
+from egos.pretrain import CloningTerm, Demonstrations, PretrainConfig, fit_to_teacher
 
 ALGORITHMS = ("ppo", "dqn")
 
@@ -202,23 +202,24 @@ def make_model(config: TrainConfig, env, tensorboard: Path):
                      policy_kwargs={"net_arch": list(d.net_arch)}, **common)
 
 
-def warm_start(model, env, config: TrainConfig, run_dir: Path) -> dict:
-    """Clone ``config.pretrain.teacher`` into the model's policy (``egos.pretrain``); writes and
-    returns the summary (``pretrain.json``: teacher outcomes, losses, agreement, seconds)."""
+def warm_start(model, env, config: TrainConfig, run_dir: Path) -> Demonstrations:
+    """Clone ``config.pretrain.teacher`` into the model's policy (``egos.pretrain``); writes the
+    summary (``pretrain.json``: teacher outcomes, losses, agreement, seconds) and returns the
+    demonstrations it fitted."""
     p = config.pretrain
     try:
         teacher = make_policy(p.teacher, env, np.random.default_rng(config.seed), p.teacher_params)
     except ValueError as exc:
         raise ConfigError(f"pretrain.teacher: {exc}") from None
     start = time.time()
-    stats = fit_to_teacher(model.policy, env, teacher, p, seed=config.seed, gamma=config.ppo.gamma,
-                           reward_scale=config.ppo.reward_scale)
+    stats, demos = fit_to_teacher(model.policy, env, teacher, p, seed=config.seed, gamma=config.ppo.gamma,
+                                  reward_scale=config.ppo.reward_scale)
     summary = {"teacher": p.teacher, "teacher_params": dict(p.teacher_params), "episodes": p.episodes,
                **stats, "seconds": round(time.time() - start, 1)}
     (run_dir / "pretrain.json").write_text(json.dumps(summary, indent=2))
     print(f"behaviour cloning of {p.teacher}: {stats['transitions']} transitions, agreement "
           f"{stats['agreement']:.3f}, value loss {stats['value_loss']:.4f} ({summary['seconds']} s)")
-    return summary
+    return demos
 
 
 def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
@@ -246,11 +247,15 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
             tmp.write_text(json.dumps({"checkpoint": path.name, "agent_steps": steps}))
             os.replace(tmp, checkpoints / "latest.json")
 
+        demos = None
         if config.pretrain.teacher is not None:
-            warm_start(model, env, config, run_dir)
+            demos = warm_start(model, env, config, run_dir)
             save(0)  # the cloned policy before PPO touches it
 
-        callbacks = [TrainingProgress(config.budget, config.checkpoint_every, save)]
+        callbacks = [TrainingProgress(config.budget, config.checkpoint_every, save)]  # its clock starts here
+        if demos is not None and config.pretrain.cloning_term_steps:
+            callbacks.append(CloningTerm(demos, config.pretrain.cloning_term_steps, config.pretrain.cloning_term_batch,
+                                         seed=config.seed))
         if config.algorithm == "ppo" and config.ppo.critic_warmup_steps > 0:
             callbacks.append(CriticWarmup(config.ppo.critic_warmup_steps))
         model.learn(total_timesteps=config.budget, callback=CallbackList(callbacks), tb_log_name=config.algorithm)

@@ -432,3 +432,38 @@ def test_every_committed_config_loads(path):
         config_from_dict(SweepConfig, json.loads(path.read_text()))
     else:
         load_config(path, {})
+
+
+def test_cloning_term_holds_the_policy_to_its_teacher_while_ppo_pulls_it_away(tmp_path, make_env):
+    """With a learning rate that makes PPO wander off, a run with the cloning term ends closer
+    to its teacher (agreement on fresh teacher states) than the same run without it; during a
+    critic warm-up the term leaves the actor as cloned."""
+    from egos.policies import make_policy
+    from egos.pretrain import agreement, collect_demonstrations
+
+    observation = {"extra_fields": ["heading", "signals", "present"]}
+    settings = {"budget": 512, "checkpoint_every": 512, "ppo.n_steps": 32, "ppo.batch_size": 64, "ppo.n_epochs": 4,
+                "ppo.learning_rate": 1e-2, "ppo.ent_coef": 0.05, "ppo.reward_scale": 0.01,
+                "pretrain.teacher": "cam_trusting", "pretrain.episodes": 8, "pretrain.epochs": 20,
+                "env.observation": observation}
+
+    def final_policy(run_dir):
+        checkpoints = run_dir / "checkpoints"
+        return load_policy(checkpoints / json.loads((checkpoints / "latest.json").read_text())["checkpoint"])[0]
+
+    env = make_env(observation=observation)
+    teacher = make_policy("cam_trusting", env, np.random.default_rng(0))
+    states = collect_demonstrations(env, teacher, 4, rng=np.random.default_rng(123), gamma=0.99)
+    env.close()  # libsumo: one simulation per process, and each run below starts its own
+    plain = agreement(final_policy(train(load_config(None, settings), tmp_path / "plain")), states)
+    held = agreement(final_policy(train(load_config(None, {**settings, "pretrain.cloning_term_steps": 30}),
+                                        tmp_path / "held")), states)
+    assert held > plain + 0.1, (held, plain)  # measured: 0.67 against 0.50 (the clone: 0.64)
+
+    frozen_dir = train(load_config(None, {**settings, "budget": 128, "ppo.critic_warmup_steps": 128,
+                                          "pretrain.cloning_term_steps": 30}), tmp_path / "frozen")
+    clone = load_policy(frozen_dir / "checkpoints" / "step-000000000")[0].state_dict()
+    final = final_policy(frozen_dir).state_dict()
+    assert all(th.equal(clone[k], final[k]) for k in clone if k.startswith("action_net."))
+    with pytest.raises(arena.ConfigError, match="pretrain.cloning_term_steps"):
+        load_config(None, {"pretrain.cloning_term_steps": 5})  # nothing to clone without a teacher
