@@ -63,12 +63,15 @@ def sigma_train_of(policy_name: str) -> float:
 
 def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: list[int], *,
              scenario: str = arena.DEFAULT_SCENARIO, records_dir: str | Path, run: str,
-             named_parts: bool = False, ego_arms: tuple[str, ...] | None = None) -> list[dict]:
+             named_parts: bool = False, ego_arms: tuple[str, ...] | None = None,
+             max_episode_s: float | None = None) -> list[dict]:
     """Drive every policy through every (kind, sigma) cell on ``seeds``; append the records.
 
     With ``named_parts`` each cell's records go to a part named after the cell, so driving a
     cell again (a resumed sweep) replaces its records instead of adding a second copy.
     ``ego_arms`` restricts the arms the egos start on (e.g. the minor road), as EnvConfig.ego_arms.
+    ``max_episode_s`` [s] replaces every env's time limit (EnvConfig.max_episode_s): drives with a
+    longer limit than the drive test's tell an ego that is slow from one that is stuck.
     """
     # One torch thread: a learned ego's forward pass is tiny, and a second thread that spins
     # against SUMO or another run on the other core costs ~10x (measured: 3 s per episode).
@@ -80,6 +83,8 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
             settings = {"scenario": scenario, **needs, "sigma": sigma}
             if ego_arms is not None:
                 settings["ego_arms"] = tuple(ego_arms)
+            if max_episode_s is not None:
+                settings["max_episode_s"] = max_episode_s
             if kind != "honest":
                 settings["adversaries"] = {"mix": {kind: 1.0}}
             arena.make_config(**settings)  # validates sigma, names and keys before any driving
@@ -123,6 +128,8 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--scenario", default=arena.DEFAULT_SCENARIO, choices=arena.available_scenarios())
     parser.add_argument("--ego-arms", default=None,
                         help="comma-separated arms the egos start on, e.g. N,S (cross_priority's minor road); default any")
+    parser.add_argument("--max-episode-s", type=float, default=None,
+                        help="time limit of each drive [s] (default: the env's, 60 s); a longer one tells slow from stuck")
     parser.add_argument("--out", default="runs")
     args = parser.parse_args(argv)
     try:
@@ -141,7 +148,7 @@ def main(argv: list[str] | None = None) -> Path:
         run_dir.mkdir(parents=True, exist_ok=True)
         ego_arms = None if args.ego_arms is None else tuple(a.strip() for a in args.ego_arms.split(",") if a.strip())
         plan = evaluate(policies, sigmas, kinds, seeds, scenario=args.scenario, records_dir=records_dir, run=run,
-                        ego_arms=ego_arms)
+                        ego_arms=ego_arms, max_episode_s=args.max_episode_s)
     except ValueError as exc:  # a bad policy, sigma, kind or key: one clear message
         parser.error(str(exc))
     (run_dir / "config.json").write_text(json.dumps(

@@ -467,3 +467,19 @@ def test_cloning_term_holds_the_policy_to_its_teacher_while_ppo_pulls_it_away(tm
     assert all(th.equal(clone[k], final[k]) for k in clone if k.startswith("action_net."))
     with pytest.raises(arena.ConfigError, match="pretrain.cloning_term_steps"):
         load_config(None, {"pretrain.cloning_term_steps": 5})  # nothing to clone without a teacher
+
+
+def test_evaluate_max_episode_s_replaces_the_time_limit(tmp_path):
+    """The same seeds driven with the drive test's 60 s and with a 10 s limit: every drive that
+    needed longer than 10 s times out under the short limit, and the run's config records it."""
+    from arena.records import read_records
+    from egos.evaluate import main as evaluate_main
+
+    common = ["--policy", "cam_trusting", "--sigma", "0", "--episodes", "2"]
+    full = read_records(evaluate_main(common + ["--out", str(tmp_path / "full")]) / "records")
+    short_dir = evaluate_main(common + ["--max-episode-s", "10", "--out", str(tmp_path / "short")])
+    short = read_records(short_dir / "records")
+    assert (full["outcome"] == "success").any()
+    assert (short["outcome"] == "timeout").all()  # 200 m of approach alone take 14 s at the limit
+    cells = json.loads((short_dir / "config.json").read_text())["cells"]
+    assert all(cell["settings"]["max_episode_s"] == 10.0 for cell in cells)
