@@ -1,7 +1,8 @@
 """Drive tests of an ego policy against adversaries at given sigma values.
 
     python -m egos.evaluate --policy cam_trusting|keep_speed|random|sumo_driver|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
-        --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--ego-arms N,S] [--out runs]
+        --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--ego-arms N,S] \\
+        [--max-episode-s 90] [--out runs]
 
 Every policy drives every cell (adversary kind, sigma_test) on the same seeds (seed .. seed +
 episodes - 1), so all comparisons are paired; sigma = 0 is one honest cell. Prints per policy
@@ -10,6 +11,8 @@ and writes under ``OUT/evaluate-<time>/``: per-episode records (``arena.records`
 read), the resolved settings, and the sigma_train x sigma_test tables (``egos.tables``:
 ``tables.md`` and heatmaps). A CAM-trusting variant is named with its parameters, e.g.
 ``--policy cam_trusting:margin_s=3:headway_s=2:right_of_way=true`` (``egos.policies``).
+``--max-episode-s`` drives with another time limit than the drive test's 60 s (a diagnostic:
+does an ego that times out cross later, or never?).
 """
 from __future__ import annotations
 
