@@ -234,7 +234,6 @@ class CloningTerm(BaseCallback):
         self.actions = th.as_tensor(demos.actions)
         self.steps, self.batch_size = steps, batch_size
         self.generator = th.Generator().manual_seed(seed)
-        self.updates = 0
 
     def _on_rollout_end(self) -> None:
         policy = self.model.policy
@@ -251,7 +250,6 @@ class CloningTerm(BaseCallback):
             policy.optimizer.step()
             losses.append(loss.item())
         policy.set_training_mode(False)
-        self.updates += 1
         self.logger.record("train/cloning_loss", float(np.mean(losses)))
 
     def _on_step(self) -> bool:
