@@ -37,25 +37,29 @@ def _segment_intersection(p1, p2, q1, q2):
     return None
 
 
+def nearest_on_path(x: float, y: float, path: np.ndarray) -> tuple[float, np.ndarray]:
+    """(distance [m] from (x, y) to the polyline ``path`` (n, 2), the nearest point on it)."""
+    a, ab = path[:-1], path[1:] - path[:-1]
+    t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / np.maximum((ab ** 2).sum(1), 1e-12), 0, 1)
+    nearest = a + t[:, None] * ab
+    distances = np.hypot(x - nearest[:, 0], y - nearest[:, 1])
+    k = int(np.argmin(distances))
+    return float(distances[k]), nearest[k]
+
+
 def _closest_approach(path_a: np.ndarray, path_b: np.ndarray) -> tuple[float, np.ndarray]:
     """(smallest distance between two polylines that do not cross [m], the point of ``path_a``
-    where it occurs). Two segments that do not cross are closest at an end point of one of them."""
+    where it occurs). Two segments that do not cross are closest at a vertex of one of them."""
     best, best_point = math.inf, path_a[0]
-    for p1, p2 in zip(path_a[:-1], path_a[1:]):
-        for q1, q2 in zip(path_b[:-1], path_b[1:]):
-            pairs = [(p, _project(p, q1, q2)) for p in (p1, p2)] + [(_project(q, p1, p2), q) for q in (q1, q2)]
-            for on_a, on_b in pairs:
-                distance = float(np.hypot(*(on_a - on_b)))
-                if distance < best:
-                    best, best_point = distance, on_a
+    for vertex in path_a:
+        distance, _ = nearest_on_path(vertex[0], vertex[1], path_b)
+        if distance < best:
+            best, best_point = distance, vertex
+    for vertex in path_b:
+        distance, on_a = nearest_on_path(vertex[0], vertex[1], path_a)
+        if distance < best:
+            best, best_point = distance, on_a
     return best, best_point
-
-
-def _project(point, a, b):
-    """The point of segment a-b nearest to ``point``."""
-    ab = b - a
-    t = float(np.clip(np.dot(point - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
-    return a + t * ab
 
 
 class NetGeometry:

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from arena.junction import movement_edges
+from arena.junction import movement_edges, nearest_on_path
 
 REQUIRED_OBSERVATION = {"extra_fields": ["heading", "signals", "present"]}
 SPEED_UP, KEEP, SLOW_DOWN = 0, 1, 2
@@ -239,8 +239,7 @@ class CamTrustingEgo:
                 they_yield = self.geometry.must_yield(other_movement, my_movement)
                 ranked = i_yield or they_yield
                 # 1 m stricter than its own stopping test below, so a fellow ego that we expect
-                # to stop also expects it
-                # (a car already standing, at its stop line too, can stop)
+                # to stop also expects it; a car already standing (at its stop line too) can stop
                 they_can_stop = other.v < STANDING_MPS or (
                     other_distance - self.stop_line_m > other.v * other.v / (2 * p.brake_mps2) + 1.0)
                 if they_yield and not i_yield and they_can_stop:
@@ -279,21 +278,7 @@ class CamTrustingEgo:
         """Whether ``other`` is within path_clearance_m of ``path``, now or, with
         junction_lookahead_s, anywhere on its straight run along its heading for that long."""
         p = self.params
-        if _distance_to_path(other, path) < p.path_clearance_m:
-            return True
-        if p.junction_lookahead_s <= 0.0:
-            return False
+        fractions = (0.0, 0.25, 0.5, 0.75, 1.0) if p.junction_lookahead_s > 0.0 else (0.0,)
         reach = other.v * p.junction_lookahead_s
-        for fraction in (0.25, 0.5, 0.75, 1.0):
-            ahead = dataclasses.replace(other, x=other.x + other.hx * reach * fraction,
-                                        y=other.y + other.hy * reach * fraction)
-            if _distance_to_path(ahead, path) < p.path_clearance_m:
-                return True
-        return False
-
-
-def _distance_to_path(s: _Seen, path: np.ndarray) -> float:
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    t = np.clip(((s.x - a[:, 0]) * ab[:, 0] + (s.y - a[:, 1]) * ab[:, 1]) / np.maximum((ab ** 2).sum(1), 1e-12), 0, 1)
-    return float(np.min(np.hypot(s.x - (a[:, 0] + t * ab[:, 0]), s.y - (a[:, 1] + t * ab[:, 1]))))
+        return any(nearest_on_path(other.x + other.hx * reach * f, other.y + other.hy * reach * f, path)[0]
+                   < p.path_clearance_m for f in fractions)
