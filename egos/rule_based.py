@@ -38,6 +38,30 @@ Three more cautions, each off by default (the yardstick as measured in the adver
   run along its heading for this long passes within ``path_clearance_m`` of the ego's path (a
   turning car about to cross it, not only one already on it).
 
+Five more, each off by default, that make it wait less without taking tighter gaps (teacher D in
+the README; each one is a case where the cautions above wait for a car that cannot hit it):
+
+* ``occupant_movements``: a vehicle inside the junction gets its movement too (its blinker's turn
+  and the junction path of that turn nearest to it, heading the same way), and is timed at the
+  conflict point like an approaching one, from where it is; one past the point is no conflict.
+  Without it, an occupant counts only when it is on or heading onto the ego's path, so a car
+  waiting in the middle to turn left onto the ego's exit is invisible until it moves.
+* ``occupant_clear_s`` (> 0 turns it on): a *moving* occupant on or near the ego's path is no
+  conflict if the ego, still before its line, reaches the line this much later than the
+  occupant, driving on along its movement's path at its speed, leaves the ego's path. Without
+  it, every car crossing the junction makes an ego still 50 m out brake (the yardstick's major
+  road drives were 3.7 s slower than SUMO's driver's).
+* ``yield_standing_mps``: below this speed a vehicle that must give way counts as standing, and
+  so as able to stop (``right_of_way``); the default is STANDING_MPS. SUMO's minor-road driver
+  pulls away from its line when it judges the gap, at 0.1 m/s after the first step, so 0.05
+  tells a car that has begun to go from one that waits.
+* ``follow_past_line``: past its stop line it still keeps a safe gap to a leader (the yardstick
+  speeds up to clear the junction whatever is in front, and can run into a car that turned
+  into its exit ahead of it).
+* ``queue_leaders``: a slow vehicle (under CRAWL_MPS) with a slow one right in front of it
+  (within LEADER_AHEAD_M along its heading) is queued too: it cannot pull away before its
+  leader, so it keeps its own estimate instead of the ``other_accel_mps2`` window.
+
 It needs the observation's extra fields "heading", "signals" and "present"
 (:data:`REQUIRED_OBSERVATION`) and frame_stack 1; it reads either frame of positions (an
 ego-frame observation is turned back into the junction frame first).
@@ -59,6 +83,9 @@ VEHICLE_LENGTH_M = 5.0
 MIN_GAP_M = 2.5
 STANDING_MPS = 0.5  # slower than this a vehicle counts as standing [m/s]
 QUEUED_BEYOND_M = 8.0  # a car standing farther than this from its stop line waits in a queue [m]
+CRAWL_MPS = 3.0  # slower than this a vehicle is crawling: its speed says little about its arrival [m/s]
+LEADER_AHEAD_M = 12.0  # a slow car this close in front of another holds it back (queue_leaders) [m]
+OCCUPANT_MATCH_M = 2.5  # an occupant farther than this from every junction path of its turn has no movement [m]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,6 +101,11 @@ class CamTrustingParams:
     near_path_m: float = 0.0
     other_accel_mps2: float = 0.0
     junction_lookahead_s: float = 0.0
+    occupant_movements: bool = False
+    occupant_clear_s: float = 0.0
+    yield_standing_mps: float = STANDING_MPS
+    queue_leaders: bool = False
+    follow_past_line: bool = False
 
 
 def params_from(values: Mapping[str, Any]) -> CamTrustingParams:
@@ -128,6 +160,11 @@ class CamTrustingEgo:
         # the stop line: where the approach lanes end (the junction's edge), from the centre [m]
         self.stop_line_m = self.geometry.stop_line_distance(self.centre)
         self._routes = {(m.from_arm, m.turn): m.route_id for m in self.scenario.movements}
+        # every movement's junction path by turn, for telling an occupant's movement
+        self._paths_by_turn: dict[str, list[tuple[tuple[str, str], np.ndarray]]] = {}
+        for m in self.scenario.movements:
+            edges = movement_edges(m.route_id)
+            self._paths_by_turn.setdefault(m.turn, []).append((edges, self.geometry.junction_path(*edges)))
 
         self.ego_frame = layout.get("frame", "junction") == "ego"
 
@@ -173,10 +210,30 @@ class CamTrustingEgo:
             arm = "N" if ry > 0 else "S"
         return (arm if arm in self.scenario.arms else None), distance
 
-    def _movement(self, arm: str, s: _Seen) -> tuple[str, str]:
+    @staticmethod
+    def _turn(s: _Seen) -> str:
         right, left = s.signals
-        turn = "left" if left else "right" if right else "straight"
-        return movement_edges(self._routes[(arm, turn)])
+        return "left" if left else "right" if right else "straight"
+
+    def _movement(self, arm: str, s: _Seen) -> tuple[str, str]:
+        return movement_edges(self._routes[(arm, self._turn(s))])
+
+    def _occupant_movement(self, s: _Seen) -> tuple[tuple[str, str], np.ndarray, int] | None:
+        """(movement, its junction path, index of the path point nearest to it) of a vehicle inside
+        the junction: the path of its blinker's turn nearest to it whose direction there agrees with
+        its heading; None if no such path passes within OCCUPANT_MATCH_M."""
+        best = None
+        for edges, path in self._paths_by_turn.get(self._turn(s), ()):
+            distances = np.hypot(s.x - path[:, 0], s.y - path[:, 1])
+            k = int(np.argmin(distances))
+            direction = path[min(k + 1, len(path) - 1)] - path[max(min(k, len(path) - 2), 0)]
+            if direction[0] * s.hx + direction[1] * s.hy <= 0.0:
+                continue
+            if best is None or distances[k] < best[0]:
+                best = (distances[k], edges, path, k)
+        if best is None or best[0] > OCCUPANT_MATCH_M:
+            return None
+        return best[1], best[2], best[3]
 
     # -- timing ----------------------------------------------------------------------------------------
     def _time_to(self, distance: float, speed: float, accel_mps2: float | None = None) -> float:
@@ -195,8 +252,11 @@ class CamTrustingEgo:
         p = self.params
         me = self._seen(slots[0])
         arm, my_distance = self._approach(me)
-        if arm is None:
-            return SPEED_UP  # past the stop line: clear the junction
+        if arm is None:  # past the stop line: clear the junction (with follow_past_line, behind its leader)
+            if p.follow_past_line and any(self._leader_gap(me, self._seen(slot))
+                                          for slot in slots[1:] if slot[self.field["present"]] >= 0.5):
+                return SLOW_DOWN
+            return SPEED_UP
         my_movement = self._movement(arm, me)
         my_path = self.geometry.junction_path(*my_movement)
         to_line = my_distance - self.stop_line_m
@@ -209,22 +269,18 @@ class CamTrustingEgo:
             if slot[self.field["present"]] < 0.5:
                 continue
             other = self._seen(slot)
-            ahead = (other.x - me.x) * me.hx + (other.y - me.y) * me.hy
-            lateral = abs(-(other.x - me.x) * me.hy + (other.y - me.y) * me.hx)
-            # a leader: ahead of it in a narrow cone and not coming towards it (a turning car
-            # ahead no longer heads its way, but it is still in front of it)
-            if ahead > 0.0 and lateral < max(2.0, 0.3 * ahead) and other.hx * me.hx + other.hy * me.hy > 0.0:
-                gap = ahead - VEHICLE_LENGTH_M
-                safe = MIN_GAP_M + p.headway_s * me.v + max(0.0, me.v ** 2 - other.v ** 2) / (2 * p.brake_mps2)
-                if gap < safe:
-                    return SLOW_DOWN  # a leader in its lane
+            leading = self._leader_gap(me, other)
+            if leading is not None:
+                if leading:
+                    return SLOW_DOWN  # a leader in its lane, too close
                 continue
             if crossing_far:
                 continue
             other_arm, other_distance = self._approach(other)
             if other_arm is None:
-                if other_distance < self.stop_line_m + 1.0 and self._near_path(other, my_path):
-                    conflict = True  # in the junction, on or next to its path (or heading onto it)
+                if other_distance < self.stop_line_m + 1.0 and self._occupant_conflicts(
+                        other, me, my_movement, my_path, to_line):
+                    conflict = True  # in the junction, on or next to its path, or timed at the point
                 continue
             if other_arm == arm:
                 continue  # the same approach: behind it, handled by its followers
@@ -240,7 +296,7 @@ class CamTrustingEgo:
                 ranked = i_yield or they_yield
                 # 1 m stricter than its own stopping test below, so a fellow ego that we expect
                 # to stop also expects it; a car already standing (at its stop line too) can stop
-                they_can_stop = other.v < STANDING_MPS or (
+                they_can_stop = other.v < p.yield_standing_mps or (
                     other_distance - self.stop_line_m > other.v * other.v / (2 * p.brake_mps2) + 1.0)
                 if they_yield and not i_yield and they_can_stop:
                     continue  # it must give way to us and still can
@@ -254,10 +310,11 @@ class CamTrustingEgo:
             # time between accelerating there and holding its speed.
             # A car standing back from its stop line is queued behind another and goes only
             # after it, so it keeps its own (standing) estimate.
-            queued = other.v < STANDING_MPS and other_distance - self.stop_line_m > QUEUED_BEYOND_M
+            queued = (other.v < STANDING_MPS and other_distance - self.stop_line_m > QUEUED_BEYOND_M) or (
+                p.queue_leaders and other.v < CRAWL_MPS and self._held_by_leader(slots, other))
             earliest = (self._time_to(other_distance_to_point, other.v, p.other_accel_mps2)
                         if p.other_accel_mps2 > 0.0 and not fellow_ego and not queued else other_time)
-            if my_time <= earliest - p.margin_s or my_time >= other_time + p.margin_s:
+            if self._clear_of(my_time, earliest, other_time):
                 continue
             if fellow_ego and not ranked:
                 # The nearer one to the point goes, at a tie (within tie_m) the one on the right:
@@ -273,6 +330,69 @@ class CamTrustingEgo:
             return SPEED_UP
         stopping = me.v * me.v / (2 * p.brake_mps2)
         return SLOW_DOWN if to_line > stopping + 0.5 else SPEED_UP
+
+    def _leader_gap(self, me: _Seen, other: _Seen) -> bool | None:
+        """None if ``other`` does not lead the ego, else whether it is closer than a safe gap.
+        A leader is ahead of it in a narrow cone and not coming towards it (a turning car ahead no
+        longer heads its way, but it is still in front of it)."""
+        p = self.params
+        ahead = (other.x - me.x) * me.hx + (other.y - me.y) * me.hy
+        lateral = abs(-(other.x - me.x) * me.hy + (other.y - me.y) * me.hx)
+        if not (ahead > 0.0 and lateral < max(2.0, 0.3 * ahead) and other.hx * me.hx + other.hy * me.hy > 0.0):
+            return None
+        safe = MIN_GAP_M + p.headway_s * me.v + max(0.0, me.v ** 2 - other.v ** 2) / (2 * p.brake_mps2)
+        return ahead - VEHICLE_LENGTH_M < safe
+
+    def _clear_of(self, my_time: float, earliest: float, latest: float) -> bool:
+        """Whether the ego's arrival [s] is margin_s clear of another's window [earliest, latest] [s]."""
+        return my_time <= earliest - self.params.margin_s or my_time >= latest + self.params.margin_s
+
+    def _held_by_leader(self, slots: np.ndarray, other: _Seen) -> bool:
+        """Whether a slow car (under CRAWL_MPS) is right behind another: within LEADER_AHEAD_M
+        along its heading, 2 m to the side."""
+        for slot in slots:
+            if slot[self.field["present"]] < 0.5:
+                continue
+            leader = self._seen(slot)
+            ahead = (leader.x - other.x) * other.hx + (leader.y - other.y) * other.hy
+            lateral = abs(-(leader.x - other.x) * other.hy + (leader.y - other.y) * other.hx)
+            if 0.5 < ahead < LEADER_AHEAD_M and lateral < 2.0 and leader.v < CRAWL_MPS:
+                return True
+        return False
+
+    def _occupant_conflicts(self, other: _Seen, me: _Seen, my_movement: tuple[str, str], my_path: np.ndarray,
+                            to_line: float) -> bool:
+        """Whether ``other``, inside the junction, holds the ego (still ``to_line`` [m] before its
+        line) back: on or near its path (``_near_path``; with occupant_clear_s not if it leaves the
+        path well before the ego gets there) or, with occupant_movements, timed at the conflict
+        point of its movement."""
+        p = self.params
+        found = self._occupant_movement(other) if (p.occupant_movements or p.occupant_clear_s > 0.0) else None
+        if self._near_path(other, my_path):
+            moving_off = (p.occupant_clear_s > 0.0 and found is not None and other.v >= CRAWL_MPS and to_line > 0.0
+                          and self._time_to(to_line, me.v) > self._leaves_path_s(other, found, my_path) + p.occupant_clear_s)
+            if not moving_off:
+                return True
+        if not p.occupant_movements or found is None:
+            return False
+        movement, path, k = found
+        point = self.geometry.conflict_point(my_movement, movement, near_m=p.near_path_m)
+        if point is None or int(np.argmin(np.hypot(point[0] - path[:, 0], point[1] - path[:, 1]))) < k:
+            return False  # no meeting point, or it is past it
+        distance = math.hypot(point[0] - other.x, point[1] - other.y)
+        my_time = self._time_to(math.hypot(point[0] - me.x, point[1] - me.y), me.v)
+        earliest = self._time_to(distance, other.v, p.other_accel_mps2 or None)
+        return not self._clear_of(my_time, earliest, distance / max(other.v, 0.1))
+
+    def _leaves_path_s(self, other: _Seen, found: tuple[tuple[str, str], np.ndarray, int], my_path: np.ndarray) -> float:
+        """When a moving occupant, driving on along its movement's junction path at its speed, is
+        last within path_clearance_m of ``my_path`` [s] (a quarter second added for its body)."""
+        _, path, k = found
+        rest = path[k:]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*(rest[1:] - rest[:-1]).T))])
+        near = [a for a, point in zip(along, rest)
+                if nearest_on_path(point[0], point[1], my_path)[0] < self.params.path_clearance_m]
+        return (max(near) if near else 0.0) / other.v + 0.25
 
     def _near_path(self, other: _Seen, path: np.ndarray) -> bool:
         """Whether ``other`` is within path_clearance_m of ``path``, now or, with

@@ -282,6 +282,100 @@ def test_junction_lookahead_sees_the_turning_car_before_it_reaches_the_path(make
     assert early["outcome"] == "success"
 
 
+# Teacher D (README, *Learned egos*): the cautions of teacher C plus the five below. Each test
+# drives one seeded episode of the default scenario (two egos, live traffic) with teacher D and
+# with teacher D less that one caution, so it checks the caution where it mattered in the 400
+# drives of seeds 0-199, and collisions against SUMO's own report.
+TEACHER_D = dict(margin_s=2.0, headway_s=2.0, right_of_way=True, near_path_m=2.5, other_accel_mps2=2.0,
+                 junction_lookahead_s=2.0, occupant_movements=True, occupant_clear_s=0.5, yield_standing_mps=0.05,
+                 queue_leaders=True, follow_past_line=True)
+
+
+def _teacher_d_episode(env, seed, **without):
+    """Teacher D (with the fields in ``without`` changed) on one seeded episode: the egos' final
+    (outcome, crossing time [s]) and SUMO's collisions as {collider, victim} sets."""
+    from egos.rule_based import CamTrustingParams
+
+    ego = CamTrustingEgo(env, CamTrustingParams(**{**TEACHER_D, **without}))
+    observations, _ = env.reset(seed=seed)
+    finals = {}
+    while env.agents:
+        observations, _, terminations, truncations, infos = env.step(ego.act(observations))
+        for agent, info in infos.items():
+            if terminations[agent] or truncations[agent]:
+                finals[agent] = (info["outcome"], info["crossing_time_s"])
+    return finals, [{c["collider"], c["victim"]} for c in env.collisions()]
+
+
+def test_occupant_movements_waits_for_the_car_waiting_in_the_junction(make_env):
+    """Seed 90: ego_1 (N_S) passes a car standing in the junction off its path; that car then
+    drives on across it and SUMO reports the collision. Timed at their conflict point from its
+    movement, the car holds the ego back and both egos cross."""
+    env = make_env(observation=REQUIRED_OBSERVATION)
+    blind, blind_crashes = _teacher_d_episode(env, 90, occupant_movements=False)
+    assert blind["ego_1"][0] == "collision" and any("ego_1" in pair for pair in blind_crashes)
+    timed, timed_crashes = _teacher_d_episode(env, 90)
+    assert timed["ego_1"][0] == "success" and not timed_crashes
+
+
+def test_occupant_clear_lets_the_ego_on_while_a_crossing_car_leaves_its_path(make_env):
+    """Seed 39: braking for every car that crosses the junction while it is still far out,
+    ego_1 (N_E) times out; knowing when such a car leaves its path, it crosses within 25 s."""
+    env = make_env(observation=REQUIRED_OBSERVATION)
+    braking, _ = _teacher_d_episode(env, 39, occupant_clear_s=0.0)
+    assert braking["ego_1"][0] == "timeout"
+    timing, crashes = _teacher_d_episode(env, 39)
+    assert timing["ego_1"][0] == "success" and timing["ego_1"][1] < 25.0 and not crashes
+
+
+def test_queue_leaders_does_not_wait_for_a_car_stuck_behind_another(make_env):
+    """Seed 41: ego_0 (S_W, a minor-road left turn) waits for a car that stands at its own line
+    behind one standing in the junction, as if it could pull away at once, and times out; seeing
+    it held back by its leader, the ego crosses."""
+    env = make_env(observation=REQUIRED_OBSERVATION)
+    waiting, _ = _teacher_d_episode(env, 41, queue_leaders=False)
+    assert waiting["ego_0"][0] == "timeout"
+    going, crashes = _teacher_d_episode(env, 41)
+    assert going["ego_0"][0] == "success" and not crashes
+
+
+def test_follow_past_line_keeps_its_gap_to_a_car_that_turned_in_ahead(make_env):
+    """Seed 187: past its stop line ego_1 (N_S) speeds up whatever is ahead and runs into a car
+    that turned into its exit in front of it (SUMO reports it); following that car, it crosses."""
+    env = make_env(observation=REQUIRED_OBSERVATION)
+    blind, blind_crashes = _teacher_d_episode(env, 187, follow_past_line=False)
+    assert blind["ego_1"][0] == "collision" and any("ego_1" in pair for pair in blind_crashes)
+    following, crashes = _teacher_d_episode(env, 187)
+    assert following["ego_1"][0] == "success" and not crashes
+
+
+def test_yield_standing_tells_a_car_pulling_away_from_one_that_waits(make_env):
+    """A minor-road car (S_W) waits at its line for the major-road ego (W_E). Seen as standing it
+    is trusted to keep waiting; seen at 0.3 m/s (SUMO's driver pulling away) teacher D no longer
+    trusts it and slows down while the default threshold (0.5 m/s) would go on."""
+    from egos.rule_based import SLOW_DOWN, SPEED_UP, CamTrustingParams
+
+    env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
+    layout = env.layout.describe()
+    v_field = layout["fields_per_slot"].index("v")
+    teacher_d = CamTrustingEgo(env, CamTrustingParams(**TEACHER_D))
+    trusting = CamTrustingEgo(env, CamTrustingParams(**{**TEACHER_D, "yield_standing_mps": 0.5}))
+    driver = CamTrustingEgo(env, CamTrustingParams(right_of_way=True))
+    observations, _ = env.reset(seed=0, options={"population": Population((
+        VehicleSpec("ego_0", "ego", "W_E", WARMUP_S, LIMIT), VehicleSpec("veh_0", "honest", "S_W", WARMUP_S - 4.0, LIMIT)))})
+    told_apart = 0
+    while env.agents:
+        if "veh_0" in env.sim.sumo.vehicle.getIDList() and env.sim.sumo.vehicle.getSpeed("veh_0") < 0.05:
+            assert teacher_d.act(observations) == trusting.act(observations)  # truly standing: both trust it
+            pulling = observations["ego_0"].reshape(-1, len(layout["fields_per_slot"])).copy()
+            pulling[1, v_field] = 0.3 / layout["speed_scale_mps"]  # slot 1: the only other car
+            d, t = teacher_d.act({"ego_0": pulling.ravel()})["ego_0"], trusting.act({"ego_0": pulling.ravel()})["ego_0"]
+            assert not (d == SPEED_UP and t == SLOW_DOWN)
+            told_apart += d == SLOW_DOWN and t == SPEED_UP
+        observations, _, _, _, _ = env.step(driver.act(observations))
+    assert told_apart >= 1
+
+
 def test_trusting_ego_refuses_an_env_without_its_fields(make_env):
     with pytest.raises(ValueError, match="heading"):
         CamTrustingEgo(make_env())
