@@ -41,6 +41,8 @@ def parse_policy(spec: str) -> tuple[str, dict[str, Any]]:
         key, sep, text = pair.partition("=")
         if not sep or not key:
             raise ValueError(f"policy {spec!r}: expected field=value after each ':', got {pair!r}")
+        if key in params:
+            raise ValueError(f"policy {spec!r}: {key} is given twice")
         if text.lower() in ("true", "false"):
             params[key] = text.lower() == "true"
             continue

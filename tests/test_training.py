@@ -348,7 +348,8 @@ def test_teacher_params_reach_the_teacher_and_bad_ones_are_refused(make_env):
     assert named.name == "cam_trusting:margin_s=3.5:right_of_way=true"
     for bad, message in (("cam_trusting:margin=3", "no parameter 'margin'"), ("cam_trusting:margin_s", "field=value"),
                          ("cam_trusting:margin_s=wide", "number or true/false"),
-                         ("cam_trusting:right_of_way=2", "expected true or false")):
+                         ("cam_trusting:right_of_way=2", "expected true or false"),
+                         ("cam_trusting:margin_s=3:margin_s=2", "margin_s is given twice")):
         with pytest.raises(ValueError, match=message):
             env_settings(bad)
 
