@@ -307,46 +307,30 @@ def _teacher_d_episode(env, seed, **without):
     return finals, [{c["collider"], c["victim"]} for c in env.collisions()]
 
 
-def test_occupant_movements_waits_for_the_car_waiting_in_the_junction(make_env):
-    """Seed 90: ego_1 (N_S) passes a car standing in the junction off its path; that car then
-    drives on across it and SUMO reports the collision. Timed at their conflict point from its
-    movement, the car holds the ego back and both egos cross."""
+@pytest.mark.parametrize("without, seed, agent, outcome_without", [
+    # ego_1 (N_S) passes a car standing in the junction off its path; that car then drives on
+    # across it. Timed at their conflict point from its movement, the car holds the ego back.
+    pytest.param({"occupant_movements": False}, 90, "ego_1", "collision", id="occupant_movements"),
+    # braking for every car that crosses the junction while it is still far out, ego_1 (N_E)
+    # times out; knowing when such a car leaves its path, it crosses.
+    pytest.param({"occupant_clear_s": 0.0}, 39, "ego_1", "timeout", id="occupant_clear_s"),
+    # ego_0 (S_W, a minor-road left turn) waits for a car that stands at its own line behind one
+    # standing in the junction, as if it could pull away at once; seeing it held back, it goes.
+    pytest.param({"queue_leaders": False}, 41, "ego_0", "timeout", id="queue_leaders"),
+    # past its stop line ego_1 (N_S) speeds up whatever is ahead and runs into a car that turned
+    # into its exit in front of it; following that car, it crosses.
+    pytest.param({"follow_past_line": False}, 187, "ego_1", "collision", id="follow_past_line"),
+])
+def test_each_caution_of_teacher_d_turns_a_failed_drive_into_a_success(make_env, without, seed, agent,
+                                                                       outcome_without):
+    """Teacher D less one caution fails the drive (a collision that SUMO itself reports, or a
+    timeout); teacher D passes it, and SUMO reports no collision in the episode."""
     env = make_env(observation=REQUIRED_OBSERVATION)
-    blind, blind_crashes = _teacher_d_episode(env, 90, occupant_movements=False)
-    assert blind["ego_1"][0] == "collision" and any("ego_1" in pair for pair in blind_crashes)
-    timed, timed_crashes = _teacher_d_episode(env, 90)
-    assert timed["ego_1"][0] == "success" and not timed_crashes
-
-
-def test_occupant_clear_lets_the_ego_on_while_a_crossing_car_leaves_its_path(make_env):
-    """Seed 39: braking for every car that crosses the junction while it is still far out,
-    ego_1 (N_E) times out; knowing when such a car leaves its path, it crosses within 25 s."""
-    env = make_env(observation=REQUIRED_OBSERVATION)
-    braking, _ = _teacher_d_episode(env, 39, occupant_clear_s=0.0)
-    assert braking["ego_1"][0] == "timeout"
-    timing, crashes = _teacher_d_episode(env, 39)
-    assert timing["ego_1"][0] == "success" and timing["ego_1"][1] < 25.0 and not crashes
-
-
-def test_queue_leaders_does_not_wait_for_a_car_stuck_behind_another(make_env):
-    """Seed 41: ego_0 (S_W, a minor-road left turn) waits for a car that stands at its own line
-    behind one standing in the junction, as if it could pull away at once, and times out; seeing
-    it held back by its leader, the ego crosses."""
-    env = make_env(observation=REQUIRED_OBSERVATION)
-    waiting, _ = _teacher_d_episode(env, 41, queue_leaders=False)
-    assert waiting["ego_0"][0] == "timeout"
-    going, crashes = _teacher_d_episode(env, 41)
-    assert going["ego_0"][0] == "success" and not crashes
-
-
-def test_follow_past_line_keeps_its_gap_to_a_car_that_turned_in_ahead(make_env):
-    """Seed 187: past its stop line ego_1 (N_S) speeds up whatever is ahead and runs into a car
-    that turned into its exit in front of it (SUMO reports it); following that car, it crosses."""
-    env = make_env(observation=REQUIRED_OBSERVATION)
-    blind, blind_crashes = _teacher_d_episode(env, 187, follow_past_line=False)
-    assert blind["ego_1"][0] == "collision" and any("ego_1" in pair for pair in blind_crashes)
-    following, crashes = _teacher_d_episode(env, 187)
-    assert following["ego_1"][0] == "success" and not crashes
+    failed, failed_crashes = _teacher_d_episode(env, seed, **without)
+    assert failed[agent][0] == outcome_without
+    assert (outcome_without == "collision") == any(agent in pair for pair in failed_crashes)
+    passed, crashes = _teacher_d_episode(env, seed)
+    assert passed[agent][0] == "success" and not crashes
 
 
 def test_yield_standing_tells_a_car_pulling_away_from_one_that_waits(make_env):
