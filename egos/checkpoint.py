@@ -109,6 +109,11 @@ def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, obs
     return path
 
 
+def checkpoint_name(meta: dict, path: str | Path) -> str:
+    """The name a checkpoint's drive records carry: its run folder and step (``meta["name"]``)."""
+    return str(meta.get("name", Path(path).name))
+
+
 def read_meta(path: str | Path) -> dict:
     path = Path(path)
     if not (path / META).is_file() or not (path / WEIGHTS).is_file():
@@ -184,7 +189,7 @@ class LearnedEgo:
                                       f"the env's {role} has {actions}")
         self.policy, self.meta = load_policy(path, observation_size=size)
         self.role = role
-        self.name = str(self.meta.get("name", Path(path).name))
+        self.name = checkpoint_name(self.meta, path)
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
         return greedy_actions(self.policy, observations)

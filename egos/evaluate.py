@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 import arena
 from arena.records import episode_records, outcome_table, read_records, write_records
-from egos.policies import POLICIES, env_settings, make_policy
+from egos.policies import POLICIES, env_settings, make_policy, record_name
 from egos.tables import cell_of, write_tables
 
 
@@ -79,6 +79,13 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
     # One torch thread: a learned ego's forward pass is tiny, and a second thread that spins
     # against SUMO or another run on the other core costs ~10x (measured: 3 s per episode).
     th.set_num_threads(1)
+    recorded_as: dict[str, str] = {}
+    for name in policies:  # records are grouped by name, so two policies must not share one
+        label = record_name(name)
+        if label in recorded_as:
+            raise ValueError(f"policies {recorded_as[label]!r} and {name!r} would both be recorded as {label!r}; "
+                             "drive them in separate runs")
+        recorded_as[label] = name
     plan = []
     for name in policies:
         needs = env_settings(name)  # checks the policy name or checkpoint

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
+from egos.checkpoint import CheckpointError, LearnedEgo, checkpoint_name, read_meta
 from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, params_from
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
@@ -51,6 +51,13 @@ def parse_policy(spec: str) -> tuple[str, dict[str, Any]]:
         except ValueError:
             raise ValueError(f"policy {spec!r}: {key} must be a number or true/false, got {text!r}") from None
     return name, params
+
+
+def record_name(spec: str) -> str:
+    """The policy name a policy's drive records carry: a checkpoint's run folder and step, any
+    other policy its name as given."""
+    name, _ = check_policy(spec)
+    return checkpoint_name(read_meta(name), name) if _is_checkpoint(name) else spec
 
 
 def env_settings(name: str) -> dict:

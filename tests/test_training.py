@@ -484,3 +484,21 @@ def test_evaluate_max_episode_s_replaces_the_time_limit(tmp_path):
     assert (short["outcome"] == "timeout").all()  # 200 m of approach alone take 14 s at the limit
     cells = json.loads((short_dir / "config.json").read_text())["cells"]
     assert all(cell["settings"]["max_episode_s"] == 10.0 for cell in cells)
+
+
+def test_evaluate_refuses_two_policies_that_would_share_a_record_name(checkpoint, tmp_path):
+    """Records are grouped by policy name, so two checkpoints whose run folder and step read the
+    same (runs started in the same second under two output folders) would be pooled into one
+    row: refused before any driving, naming both."""
+    import shutil
+
+    from egos.evaluate import evaluate
+
+    path = checkpoint[0]
+    twin = tmp_path / "elsewhere" / Path(path).name
+    shutil.copytree(path, twin)
+    with pytest.raises(ValueError, match="would both be recorded as"):
+        evaluate([str(path), str(twin)], [0.0], ["honest"], [0], records_dir=tmp_path / "records", run="twins")
+    with pytest.raises(ValueError, match="would both be recorded as 'cam_trusting'"):
+        evaluate(["cam_trusting", "cam_trusting"], [0.0], ["honest"], [0], records_dir=tmp_path / "records", run="twins")
+    assert not (tmp_path / "records").exists()
