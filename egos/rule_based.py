@@ -348,8 +348,8 @@ class CamTrustingEgo:
         return my_time <= earliest - self.params.margin_s or my_time >= latest + self.params.margin_s
 
     def _held_by_leader(self, slots: np.ndarray, other: _Seen) -> bool:
-        """Whether a slow car (under CRAWL_MPS) is right behind another: within LEADER_AHEAD_M
-        along its heading, 2 m to the side."""
+        """Whether ``other`` has a slow car (under CRAWL_MPS) right in front of it: within
+        LEADER_AHEAD_M along its heading and 2 m to either side."""
         for slot in slots:
             if slot[self.field["present"]] < 0.5:
                 continue
