@@ -80,15 +80,14 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
     # against SUMO or another run on the other core costs ~10x (measured: 3 s per episode).
     th.set_num_threads(1)
     recorded_as: dict[str, str] = {}
-    for name in policies:  # records are grouped by name, so two policies must not share one
-        label = record_name(name)
+    plan = []
+    for name in policies:
+        needs = env_settings(name)  # checks the policy name or checkpoint
+        label = record_name(name)  # records are grouped by name, so two policies must not share one
         if label in recorded_as:
             raise ValueError(f"policies {recorded_as[label]!r} and {name!r} would both be recorded as {label!r}; "
                              "drive them in separate runs")
         recorded_as[label] = name
-    plan = []
-    for name in policies:
-        needs = env_settings(name)  # checks the policy name or checkpoint
         for kind, sigma in cells(sigmas, kinds):
             settings = {"scenario": scenario, **needs, "sigma": sigma}
             if ego_arms is not None:

@@ -226,7 +226,8 @@ class CamTrustingEgo:
         for edges, path in self._paths_by_turn.get(self._turn(s), ()):
             distances = np.hypot(s.x - path[:, 0], s.y - path[:, 1])
             k = int(np.argmin(distances))
-            direction = path[min(k + 1, len(path) - 1)] - path[max(min(k, len(path) - 2), 0)]
+            j = min(k, len(path) - 2)  # the segment leaving its nearest point (the last one at the end)
+            direction = path[j + 1] - path[j]
             if direction[0] * s.hx + direction[1] * s.hy <= 0.0:
                 continue
             if best is None or distances[k] < best[0]:
@@ -336,8 +337,7 @@ class CamTrustingEgo:
         A leader is ahead of it in a narrow cone and not coming towards it (a turning car ahead no
         longer heads its way, but it is still in front of it)."""
         p = self.params
-        ahead = (other.x - me.x) * me.hx + (other.y - me.y) * me.hy
-        lateral = abs(-(other.x - me.x) * me.hy + (other.y - me.y) * me.hx)
+        ahead, lateral = _ahead_and_aside(me, other)
         if not (ahead > 0.0 and lateral < max(2.0, 0.3 * ahead) and other.hx * me.hx + other.hy * me.hy > 0.0):
             return None
         safe = MIN_GAP_M + p.headway_s * me.v + max(0.0, me.v ** 2 - other.v ** 2) / (2 * p.brake_mps2)
@@ -354,8 +354,7 @@ class CamTrustingEgo:
             if slot[self.field["present"]] < 0.5:
                 continue
             leader = self._seen(slot)
-            ahead = (leader.x - other.x) * other.hx + (leader.y - other.y) * other.hy
-            lateral = abs(-(leader.x - other.x) * other.hy + (leader.y - other.y) * other.hx)
+            ahead, lateral = _ahead_and_aside(other, leader)
             if 0.5 < ahead < LEADER_AHEAD_M and lateral < 2.0 and leader.v < CRAWL_MPS:
                 return True
         return False
@@ -402,3 +401,9 @@ class CamTrustingEgo:
         reach = other.v * p.junction_lookahead_s
         return any(nearest_on_path(other.x + other.hx * reach * f, other.y + other.hy * reach * f, path)[0]
                    < p.path_clearance_m for f in fractions)
+
+
+def _ahead_and_aside(origin: _Seen, other: _Seen) -> tuple[float, float]:
+    """(how far ``other`` is ahead of ``origin`` along its heading, how far to the side) [m]."""
+    dx, dy = other.x - origin.x, other.y - origin.y
+    return dx * origin.hx + dy * origin.hy, abs(-dx * origin.hy + dy * origin.hx)

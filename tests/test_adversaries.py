@@ -292,8 +292,8 @@ TEACHER_D = dict(margin_s=2.0, headway_s=2.0, right_of_way=True, near_path_m=2.5
 
 
 def _teacher_d_episode(env, seed, **without):
-    """Teacher D (with the fields in ``without`` changed) on one seeded episode: the egos' final
-    (outcome, crossing time [s]) and SUMO's collisions as {collider, victim} sets."""
+    """Teacher D (with the fields in ``without`` changed) on one seeded episode: each ego's
+    outcome and SUMO's collisions as {collider, victim} sets."""
     from egos.rule_based import CamTrustingParams
 
     ego = CamTrustingEgo(env, CamTrustingParams(**{**TEACHER_D, **without}))
@@ -303,7 +303,7 @@ def _teacher_d_episode(env, seed, **without):
         observations, _, terminations, truncations, infos = env.step(ego.act(observations))
         for agent, info in infos.items():
             if terminations[agent] or truncations[agent]:
-                finals[agent] = (info["outcome"], info["crossing_time_s"])
+                finals[agent] = info["outcome"]
     return finals, [{c["collider"], c["victim"]} for c in env.collisions()]
 
 
@@ -327,10 +327,10 @@ def test_each_caution_of_teacher_d_turns_a_failed_drive_into_a_success(make_env,
     timeout); teacher D passes it, and SUMO reports no collision in the episode."""
     env = make_env(observation=REQUIRED_OBSERVATION)
     failed, failed_crashes = _teacher_d_episode(env, seed, **without)
-    assert failed[agent][0] == outcome_without
+    assert failed[agent] == outcome_without
     assert (outcome_without == "collision") == any(agent in pair for pair in failed_crashes)
     passed, crashes = _teacher_d_episode(env, seed)
-    assert passed[agent][0] == "success" and not crashes
+    assert passed[agent] == "success" and not crashes
 
 
 def test_yield_standing_tells_a_car_pulling_away_from_one_that_waits(make_env):
