@@ -17,6 +17,7 @@ Truncated drives are bootstrapped with the value of their last observation, as S
 """
 from __future__ import annotations
 
+import contextlib
 from typing import Callable
 
 import gymnasium
@@ -28,6 +29,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
+
+from egos.threads import torch_threads
 
 
 class SpacesOnlyVecEnv(VecEnv):
@@ -195,12 +198,15 @@ class SharedPPO(PPO):
             that enters the buffer (for tests and diagnostics).
         n_slots: buffer columns (default: one per agent; a subclass that collects elsewhere may have more).
         reward_scale: the buffer holds rewards times this (the episode log keeps them unscaled).
+        update_threads: torch threads for the work between rollouts (the callbacks' rollout-end
+            work and PPO's update: large batches); None leaves the count alone. Driving stays
+            on the process's count.
         **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per agent).
     """
 
     def __init__(self, parallel_env, *, episode_seed: int = 0, on_transition: Callable | None = None,
                  policy: str = "MlpPolicy", n_slots: int | None = None, reward_scale: float = 1.0,
-                 **ppo_kwargs) -> None:
+                 update_threads: int | None = None, **ppo_kwargs) -> None:
         agents = list(parallel_env.possible_agents)
         observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(n_slots or len(agents), observation_space, action_space),
@@ -211,6 +217,14 @@ class SharedPPO(PPO):
         self.collector.ep_info_buffer = self.ep_info_buffer
         self.on_transition = on_transition
         self.reward_scale = reward_scale
+        self.update_threads = update_threads
+
+    def _between_rollouts(self):
+        return torch_threads(self.update_threads) if self.update_threads else contextlib.nullcontext()
+
+    def train(self) -> None:
+        with self._between_rollouts():
+            super().train()
 
     def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         self.policy.set_training_mode(False)
@@ -230,7 +244,8 @@ class SharedPPO(PPO):
             return False
         fill_rollout_buffer(rollout_buffer, self.policy, *collected, self.device)
         callback.update_locals(locals())
-        callback.on_rollout_end()
+        with self._between_rollouts():
+            callback.on_rollout_end()
         return True
 
 

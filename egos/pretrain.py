@@ -26,8 +26,18 @@ How (``TrainConfig.pretrain``):
    then it is closer than the teacher ever was); DAgger shows it what to do there.
 
 PPO then starts from these weights: its rollouts are the cloned policy's own (sampled) drives,
-its critic starts from the teacher's returns instead of zero. Everything is seeded: the same
-config gives the same demonstrations and the same cloned weights.
+its critic starts from the teacher's returns instead of zero (with ``value_coef`` 0 the fit
+leaves the critic alone, and a critic warm-up teaches it the clone's own returns). Everything is seeded: the same
+config (and the same ``fit_threads``) gives the same demonstrations and the same cloned weights.
+
+The fits run on ``fit_threads`` torch threads (default: every core), set only while fitting:
+PPO's small per-step forward passes are faster on one thread (``egos.train``), a fit's
+minibatches of 256 through the slot encoder are 1.5 times faster on two, 2.6 times fitting the
+actor alone (``value_coef`` 0; benchmarks/README.md).
+
+During PPO, :class:`CloningTerm` can keep going where DAgger stopped (``cloning_term_relabel``):
+the teacher labels every state of each PPO rollout, the learner's own sampled drives, and the
+cloning term draws from those labels too.
 """
 from __future__ import annotations
 
@@ -45,6 +55,7 @@ from tqdm import tqdm
 from arena.config import ConfigError, _require
 from egos.checkpoint import greedy_actions
 from egos.rule_based import params_from
+from egos.threads import torch_threads
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,7 +79,10 @@ class PretrainConfig:
     ``learning_rate`` in the first epoch to this in the last: a finer fit at the end, which
     raises the agreement with the teacher (README, *Learned egos*)."""
     value_coef: float = 0.5
-    """Weight of the value head's squared error against the demonstrations' returns."""
+    """Weight of the value head's squared error against the demonstrations' returns. 0: the fit
+    leaves the value function as initialised and skips its forward pass, about half of a fit's
+    work with an encoder of its own (``ppo.share_features_extractor`` false); a critic
+    warm-up (``ppo.critic_warmup_steps``) then teaches it from the clone's own drives."""
     dagger_rounds: int = 0
     """DAgger rounds after the first fit: the clone drives (greedily) ``dagger_episodes`` more
     episodes, the teacher labels every state it reaches, and the policy is fitted again on all
@@ -85,6 +99,14 @@ class PretrainConfig:
     teacher while PPO works on the rest (README, *Learned egos*). 0: off. Not during a critic
     warm-up (the actor is frozen then)."""
     cloning_term_batch: int = 512
+    cloning_term_relabel: bool = False
+    """With the cloning term: the teacher also labels every state of each PPO rollout (the
+    learner's own sampled drives, all of them real transitions) and the term draws its
+    minibatches from those labels as well as from the warm start's demonstrations: DAgger
+    carried on through PPO, at no extra simulation. Labels are gathered during a critic warm-up
+    too; the term's optimizer steps still wait for it to end."""
+    fit_threads: int | None = None
+    """Torch threads while fitting (the warm start's fits, not PPO); None: every core."""
 
     def __post_init__(self) -> None:
         _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
@@ -103,6 +125,10 @@ class PretrainConfig:
                  f"must be >= 1, got {self.cloning_term_batch}")
         _require(self.cloning_term_steps == 0 or self.teacher is not None, "pretrain.cloning_term_steps",
                  "needs a teacher (pretrain.teacher) to clone")
+        _require(not self.cloning_term_relabel or self.cloning_term_steps > 0, "pretrain.cloning_term_relabel",
+                 "labels states for the cloning term, which is off (pretrain.cloning_term_steps 0)")
+        _require(self.fit_threads is None or self.fit_threads >= 1, "pretrain.fit_threads",
+                 f"must be >= 1 or null, got {self.fit_threads}")
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
@@ -189,8 +215,14 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
 
 def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int,
           epochs: int | None = None) -> dict[str, float]:
-    """Fit an SB3 actor-critic ``policy`` to ``demos``; returns the last epoch's mean losses and the
-    share of demonstrations on which the policy's most probable action is the teacher's."""
+    """Fit an SB3 actor-critic ``policy`` to ``demos`` (on ``config.fit_threads`` threads); returns
+    the last epoch's mean losses and the share of demonstrations on which the policy's most
+    probable action is the teacher's."""
+    with torch_threads(config.fit_threads):
+        return _fit(policy, demos, config, seed=seed, epochs=epochs)
+
+
+def _fit(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int, epochs: int | None) -> dict[str, float]:
     generator = th.Generator().manual_seed(seed)
     optimizer = th.optim.Adam(policy.parameters(), lr=config.learning_rate)
     obs = th.as_tensor(demos.observations)
@@ -199,23 +231,28 @@ def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int,
     policy.set_training_mode(True)
     stats = {}
     n_epochs = config.epochs if epochs is None else epochs
+    fit_values = config.value_coef > 0
     end = config.learning_rate if config.learning_rate_end is None else config.learning_rate_end
-    for epoch in range(n_epochs):
+    # a bar per fit: the warm start's first fit alone runs for minutes
+    for epoch in tqdm(range(n_epochs), desc=f"fitting to {len(obs)} demonstrations", unit="epoch", leave=False):
         for group in optimizer.param_groups:
             group["lr"] = config.learning_rate * (end / config.learning_rate) ** (epoch / max(1, n_epochs - 1))
         order = th.randperm(len(obs), generator=generator)
-        totals = {"policy_loss": 0.0, "value_loss": 0.0}
+        totals = {"policy_loss": 0.0, "value_loss": 0.0} if fit_values else {"policy_loss": 0.0}
         for start in range(0, len(obs), config.batch_size):
             batch = order[start:start + config.batch_size]
-            values, log_prob, _ = policy.evaluate_actions(obs[batch], actions[batch])
+            if fit_values:
+                values, log_prob, _ = policy.evaluate_actions(obs[batch], actions[batch])
+                value_loss = th.nn.functional.mse_loss(values.flatten(), returns[batch])
+                totals["value_loss"] += value_loss.item() * len(batch)
+            else:  # the actor alone: the value function's forward pass would be half the work
+                log_prob = policy.get_distribution(obs[batch]).log_prob(actions[batch])
             policy_loss = -log_prob.mean()
-            value_loss = th.nn.functional.mse_loss(values.flatten(), returns[batch])
-            loss = policy_loss + config.value_coef * value_loss
+            loss = policy_loss + config.value_coef * value_loss if fit_values else policy_loss
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             totals["policy_loss"] += policy_loss.item() * len(batch)
-            totals["value_loss"] += value_loss.item() * len(batch)
         stats = {k: v / len(obs) for k, v in totals.items()}
     policy.set_training_mode(False)
     stats["agreement"] = agreement(policy, demos)
@@ -226,25 +263,47 @@ class CloningTerm(BaseCallback):
     """``PretrainConfig.cloning_term_steps``: before each PPO update (SB3 calls
     ``on_rollout_end`` just before ``train``), ``steps`` optimizer steps of the policy's
     cross-entropy against the teacher on random minibatches of ``demos``. It uses PPO's own
-    optimizer (so PPO's learning rate) and skips updates while the actor is frozen."""
+    optimizer (so PPO's learning rate) and skips updates while the actor is frozen. With a
+    ``teacher`` (``cloning_term_relabel``) it first has the teacher label every observation of
+    the rollout just collected and adds them to the states it draws from."""
 
-    def __init__(self, demos: Demonstrations, steps: int, batch_size: int, *, seed: int) -> None:
+    def __init__(self, demos: Demonstrations, steps: int, batch_size: int, *, seed: int, teacher=None) -> None:
         super().__init__()
-        self.observations = th.as_tensor(demos.observations)
-        self.actions = th.as_tensor(demos.actions)
+        self.observations = [th.as_tensor(demos.observations)]
+        self.actions = [th.as_tensor(demos.actions)]
         self.steps, self.batch_size = steps, batch_size
         self.generator = th.Generator().manual_seed(seed)
+        self.teacher = teacher
+
+    @property
+    def labelled(self) -> int:
+        """States the term draws from: the demonstrations plus every relabelled rollout state."""
+        return sum(len(a) for a in self.actions)
+
+    def _relabel_rollout(self) -> None:
+        # SharedPPO fills every buffer entry with a real transition, so all of them are states
+        # the learner reached; the teacher decides per observation, whichever ego it came from.
+        buffer = self.model.rollout_buffer
+        states = buffer.observations.reshape(-1, buffer.observations.shape[-1]).astype(np.float32)
+        labels = self.teacher.act(dict(enumerate(states)))
+        self.observations.append(th.as_tensor(states))
+        self.actions.append(th.as_tensor(np.array([labels[i] for i in range(len(states))], dtype=np.int64)))
 
     def _on_rollout_end(self) -> None:
         policy = self.model.policy
+        if self.teacher is not None:
+            self._relabel_rollout()
+            self.logger.record("train/cloning_states", self.labelled)
         if not any(q.requires_grad for q in policy.action_net.parameters()):
             return  # a critic warm-up holds the actor still
+        if len(self.actions) > 1:  # one tensor to draw from, built once per update
+            self.observations, self.actions = [th.cat(self.observations)], [th.cat(self.actions)]
+        observations, actions = self.observations[0], self.actions[0]
         policy.set_training_mode(True)
         losses = []
         for _ in range(self.steps):
-            batch = th.randint(0, len(self.actions), (self.batch_size,), generator=self.generator)
-            _, log_prob, _ = policy.evaluate_actions(self.observations[batch], self.actions[batch])
-            loss = -log_prob.mean()
+            batch = th.randint(0, len(actions), (self.batch_size,), generator=self.generator)
+            loss = -policy.get_distribution(observations[batch]).log_prob(actions[batch]).mean()
             policy.optimizer.zero_grad()
             loss.backward()
             policy.optimizer.step()

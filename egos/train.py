@@ -61,6 +61,10 @@ class PPOConfig:
     """Agent steps at the start during which only the value function learns (the policy's head,
     and its encoder when not shared, are frozen): a warm-started policy is then not pushed
     around by advantages from a critic that has not yet seen its own returns."""
+    update_threads: int = 1
+    """Torch threads for PPO's updates (and the cloning term's steps) between rollouts; driving
+    stays on one. With the 256-wide slot-set policies of the teacher-D configs, 2 make an
+    update 1.55 times faster on this 2-core machine (benchmarks/README.md)."""
     reward_scale: float = 1.0
     """The learner sees rewards times this (episode returns are logged unscaled). Eq. 4's
     +-100 give value losses of ~1e3 whose gradients swamp the policy's under SB3's global
@@ -72,6 +76,7 @@ class PPOConfig:
         _require(self.reward_scale > 0, "ppo.reward_scale", f"must be positive, got {self.reward_scale}")
         _require(self.critic_warmup_steps >= 0, "ppo.critic_warmup_steps", f"must be >= 0, got {self.critic_warmup_steps}")
         _require(self.batch_size > 1, "ppo.batch_size", f"must be > 1, got {self.batch_size}")
+        _require(self.update_threads >= 1, "ppo.update_threads", f"must be >= 1, got {self.update_threads}")
         _require(0 < self.gamma <= 1, "ppo.gamma", f"must be in (0, 1], got {self.gamma}")
 
 
@@ -190,7 +195,7 @@ def make_model(config: TrainConfig, env, tensorboard: Path):
             raise ConfigError('ppo.extractor: "slot_set" needs "present" in env.observation.extra_fields')
         return SharedPPO(env, n_steps=p.n_steps, batch_size=p.batch_size, n_epochs=p.n_epochs,
                          learning_rate=p.learning_rate, gamma=p.gamma, gae_lambda=p.gae_lambda, ent_coef=p.ent_coef,
-                         clip_range=p.clip_range, reward_scale=p.reward_scale,
+                         clip_range=p.clip_range, reward_scale=p.reward_scale, update_threads=p.update_threads,
                          policy_kwargs=policy_kwargs(p.net_arch, p.extractor, env.layout.describe(), p.extractor_hidden,
                                                      p.share_features_extractor),
                          **common)
@@ -202,23 +207,29 @@ def make_model(config: TrainConfig, env, tensorboard: Path):
                      policy_kwargs={"net_arch": list(d.net_arch)}, **common)
 
 
-def warm_start(model, env, config: TrainConfig, run_dir: Path) -> Demonstrations:
-    """Clone ``config.pretrain.teacher`` into the model's policy (``egos.pretrain``); writes the
-    summary (``pretrain.json``: teacher outcomes, losses, agreement, seconds) and returns the
-    demonstrations it fitted."""
+def make_teacher(config: TrainConfig, env):
+    """The warm start's teacher ego (``config.pretrain.teacher``) for ``env``."""
     p = config.pretrain
     try:
-        teacher = make_policy(p.teacher, env, np.random.default_rng(config.seed), p.teacher_params)
+        return make_policy(p.teacher, env, np.random.default_rng(config.seed), p.teacher_params)
     except ValueError as exc:
         raise ConfigError(f"pretrain.teacher: {exc}") from None
+
+
+def warm_start(model, env, config: TrainConfig, run_dir: Path, teacher) -> Demonstrations:
+    """Clone ``teacher`` (``config.pretrain``'s) into the model's policy (``egos.pretrain``);
+    writes the summary (``pretrain.json``: teacher outcomes, losses, agreement, seconds) and
+    returns the demonstrations it fitted."""
+    p = config.pretrain
     start = time.time()
     stats, demos = fit_to_teacher(model.policy, env, teacher, p, seed=config.seed, gamma=config.ppo.gamma,
                                   reward_scale=config.ppo.reward_scale)
     summary = {"teacher": p.teacher, "teacher_params": dict(p.teacher_params), "episodes": p.episodes,
                **stats, "seconds": round(time.time() - start, 1)}
     (run_dir / "pretrain.json").write_text(json.dumps(summary, indent=2))
+    value = f", value loss {stats['value_loss']:.4f}" if "value_loss" in stats else ""
     print(f"behaviour cloning of {p.teacher}: {stats['transitions']} transitions, agreement "
-          f"{stats['agreement']:.3f}, value loss {stats['value_loss']:.4f} ({summary['seconds']} s)")
+          f"{stats['agreement']:.3f}{value} ({summary['seconds']} s)")
     return demos
 
 
@@ -229,8 +240,9 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
     checkpoints.mkdir(parents=True, exist_ok=True)
     resolved = config_to_dict(config)
     (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
-    # Small MLPs: one torch thread is faster than two here (measured 1203 against 962 agent
-    # steps/s with SharedPPO on 2 cores) and leaves the other core free.
+    # Driving: one torch thread is faster than two here (measured 1203 against 962 agent
+    # steps/s with SharedPPO's small default MLP on 2 cores). The warm start's fits and, with
+    # ppo.update_threads, PPO's updates raise it for their large batches (egos.threads).
     th.set_num_threads(1)
     started = time.time()
     env = arena.parallel_env(config=config.env)
@@ -247,15 +259,17 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
             tmp.write_text(json.dumps({"checkpoint": path.name, "agent_steps": steps}))
             os.replace(tmp, checkpoints / "latest.json")
 
-        demos = None
+        demos = teacher = None
         if config.pretrain.teacher is not None:
-            demos = warm_start(model, env, config, run_dir)
+            teacher = make_teacher(config, env)
+            demos = warm_start(model, env, config, run_dir, teacher)
             save(0)  # the cloned policy before PPO touches it
 
         callbacks = [TrainingProgress(config.budget, config.checkpoint_every, save)]  # its clock starts here
-        if demos is not None and config.pretrain.cloning_term_steps:
-            callbacks.append(CloningTerm(demos, config.pretrain.cloning_term_steps, config.pretrain.cloning_term_batch,
-                                         seed=config.seed))
+        p = config.pretrain
+        if demos is not None and p.cloning_term_steps:
+            callbacks.append(CloningTerm(demos, p.cloning_term_steps, p.cloning_term_batch, seed=config.seed,
+                                         teacher=teacher if p.cloning_term_relabel else None))
         if config.algorithm == "ppo" and config.ppo.critic_warmup_steps > 0:
             callbacks.append(CriticWarmup(config.ppo.critic_warmup_steps))
         model.learn(total_timesteps=config.budget, callback=CallbackList(callbacks), tb_log_name=config.algorithm)

@@ -383,12 +383,28 @@ def test_learners_without_tensorboard_and_closed_sims_leave_nothing_in_the_temp_
     assert left == []  # no SB3-<time> folders, no SUMO log
 
 
-def test_cloning_learning_rate_falls_geometrically_to_its_end(monkeypatch):
+def toy_demonstrations(n: int):
+    """``n`` synthetic demonstrations of 4 features whose teacher picks the largest of the first 3."""
+    from egos.pretrain import Demonstrations
+
+    rng = np.random.default_rng(0)
+    observations = rng.normal(size=(n, 4)).astype(np.float32)
+    return Demonstrations(observations, observations[:, :3].argmax(1), rng.normal(size=n).astype(np.float32), {})
+
+
+def toy_policy(net_arch, **kwargs):
+    """A small SB3 actor-critic for :func:`toy_demonstrations`, seeded."""
     import gymnasium
     from stable_baselines3.common.policies import ActorCriticPolicy
 
+    th.manual_seed(0)
+    return ActorCriticPolicy(gymnasium.spaces.Box(-np.inf, np.inf, (4,), np.float32), gymnasium.spaces.Discrete(3),
+                             lr_schedule=lambda _: 0.0, net_arch=net_arch, **kwargs)
+
+
+def test_cloning_learning_rate_falls_geometrically_to_its_end(monkeypatch):
     from egos import pretrain
-    from egos.pretrain import Demonstrations, PretrainConfig, clone
+    from egos.pretrain import PretrainConfig, clone
 
     seen = []
 
@@ -398,15 +414,11 @@ def test_cloning_learning_rate_falls_geometrically_to_its_end(monkeypatch):
             return super().step(*args, **kwargs)
 
     monkeypatch.setattr(pretrain.th.optim, "Adam", RecordingAdam)
-    rng = np.random.default_rng(0)
-    observations = rng.normal(size=(64, 4)).astype(np.float32)
-    demos = Demonstrations(observations, observations[:, :3].argmax(1), rng.normal(size=64).astype(np.float32), {})
+    demos = toy_demonstrations(64)
 
     def fit(**settings):
         seen.clear()
-        th.manual_seed(0)
-        policy = ActorCriticPolicy(gymnasium.spaces.Box(-np.inf, np.inf, (4,), np.float32), gymnasium.spaces.Discrete(3),
-                                   lr_schedule=lambda _: 0.0, net_arch=[8])
+        policy = toy_policy([8])
         clone(policy, demos, PretrainConfig(epochs=3, batch_size=32, learning_rate=1e-3, **settings), seed=0)
         return policy.state_dict(), list(seen)
 
@@ -468,6 +480,96 @@ def test_cloning_term_holds_the_policy_to_its_teacher_while_ppo_pulls_it_away(tm
     assert all(th.equal(clone[k], final[k]) for k in clone if k.startswith("action_net."))
     with pytest.raises(arena.ConfigError, match="pretrain.cloning_term_steps"):
         load_config(None, {"pretrain.cloning_term_steps": 5})  # nothing to clone without a teacher
+
+
+def test_cloning_term_relabel_adds_every_rollout_state_with_the_teachers_label(make_env):
+    """With a teacher, the cloning term takes each rollout's observations (every one a real
+    transition of some ego) with the teacher's action for each, also during a critic warm-up."""
+    from egos.marl import SharedPPO
+    from egos.policies import make_policy
+    from egos.pretrain import CloningTerm, collect_demonstrations
+
+    observation = {"extra_fields": ["heading", "signals", "present"]}
+    env = make_env(observation=observation)
+    teacher = make_policy("cam_trusting", env, np.random.default_rng(0))
+    demos = collect_demonstrations(env, teacher, 1, rng=np.random.default_rng(5), gamma=0.99)
+    model = SharedPPO(env, episode_seed=3, n_steps=32, batch_size=32, n_epochs=1, seed=0)
+    model.policy.action_net.requires_grad_(False)  # as in a critic warm-up: labels, no cloning steps
+    term = CloningTerm(demos, steps=3, batch_size=16, seed=0, teacher=teacher)
+    model.learn(total_timesteps=128, callback=term)
+    rollouts = model.num_timesteps // (32 * len(env.possible_agents))
+    assert rollouts == 2 and term.labelled == len(demos.actions) + rollouts * 32 * len(env.possible_agents)
+    # the last rollout's states (the PPO update reordered the buffer, so compared as sorted rows)
+    last = model.rollout_buffer.observations.reshape(-1, model.rollout_buffer.observations.shape[-1])
+    states, labels = th.cat(term.observations)[-len(last):].numpy(), th.cat(term.actions)[-len(last):]
+    assert np.array_equal(np.unique(states, axis=0), np.unique(last, axis=0)) and len(states) == len(last)
+    expected = teacher.act(dict(enumerate(states)))
+    assert labels.tolist() == [expected[i] for i in range(len(states))]
+    assert len(set(labels.tolist())) > 1  # the teacher did more than one thing on these states
+    with pytest.raises(arena.ConfigError, match="pretrain.cloning_term_relabel"):
+        load_config(None, {"pretrain.teacher": "cam_trusting", "pretrain.cloning_term_relabel": True})
+    with pytest.raises(arena.ConfigError, match="pretrain.fit_threads"):
+        load_config(None, {"pretrain.fit_threads": 0})
+
+
+def test_the_fit_runs_on_fit_threads_and_restores_the_thread_count(monkeypatch):
+    """PPO's one thread is back after a fit that ran on fit_threads."""
+    from egos.pretrain import PretrainConfig, clone
+
+    demos, policy = toy_demonstrations(32), toy_policy([8])
+    seen = []
+    evaluate = policy.evaluate_actions
+    monkeypatch.setattr(policy, "evaluate_actions", lambda *a: (seen.append(th.get_num_threads()), evaluate(*a))[1])
+    before = th.get_num_threads()
+    th.set_num_threads(1)
+    try:
+        clone(policy, demos, PretrainConfig(epochs=1, batch_size=16, fit_threads=2), seed=0)
+        assert seen == [2, 2] and th.get_num_threads() == 1
+    finally:
+        th.set_num_threads(before)
+
+
+def test_update_threads_apply_between_rollouts_only(make_env, monkeypatch):
+    """SharedPPO(update_threads=2): the rollout-end callbacks and PPO's update run on 2 torch
+    threads, the driving on the process's 1."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    seen = {"step": set(), "rollout_end": set(), "update": set()}
+
+    class Record(BaseCallback):
+        def _on_step(self):
+            seen["step"].add(th.get_num_threads())
+            return True
+
+        def _on_rollout_end(self):
+            seen["rollout_end"].add(th.get_num_threads())
+
+    model = SharedPPO(make_env(), episode_seed=0, n_steps=16, batch_size=32, n_epochs=1, seed=0, update_threads=2)
+    evaluate = model.policy.evaluate_actions
+    monkeypatch.setattr(model.policy, "evaluate_actions",
+                        lambda *a: (seen["update"].add(th.get_num_threads()), evaluate(*a))[1])
+    before = th.get_num_threads()
+    th.set_num_threads(1)
+    try:
+        model.learn(total_timesteps=64, callback=Record())
+        assert seen == {"step": {1}, "rollout_end": {2}, "update": {2}} and th.get_num_threads() == 1
+    finally:
+        th.set_num_threads(before)
+    with pytest.raises(arena.ConfigError, match="ppo.update_threads"):
+        load_config(None, {"ppo.update_threads": 0})
+
+
+def test_a_fit_without_the_value_term_leaves_the_value_function_as_it_was():
+    """value_coef 0: the actor learns its teacher, the value function is not touched."""
+    from egos.pretrain import PretrainConfig, clone
+
+    demos, policy = toy_demonstrations(256), toy_policy([16], share_features_extractor=False)
+    before = {k: v.clone() for k, v in policy.state_dict().items()}
+    stats = clone(policy, demos, PretrainConfig(epochs=30, batch_size=64, learning_rate=1e-2, value_coef=0.0), seed=0)
+    after = policy.state_dict()
+    assert "value_loss" not in stats and stats["agreement"] > 0.9
+    assert all(th.equal(before[k], after[k]) for k in before if k.startswith(("value_net.", "mlp_extractor.value_net.")))
+    assert not th.equal(before["action_net.weight"], after["action_net.weight"])
 
 
 def test_evaluate_max_episode_s_replaces_the_time_limit(tmp_path):
