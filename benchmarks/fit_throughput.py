@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import arena
-from egos.pretrain import clone, collect_demonstrations
+from egos.pretrain import PretrainConfig, clone, collect_demonstrations
 from egos.threads import torch_threads
 from egos.train import load_config, make_model, make_teacher
 
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> dict:
     finally:
         env.close()
     cores = os.cpu_count() or 1
-    value_coef = config.pretrain.value_coef or 0.5
+    value_coef = config.pretrain.value_coef or PretrainConfig.value_coef  # the baseline fits the critic too
     ways = {"1 thread, actor and critic (baseline)": (1, value_coef),
             f"{cores} threads, actor and critic": (cores, value_coef),
             f"{cores} threads, actor alone": (cores, 0.0)}

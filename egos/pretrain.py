@@ -32,8 +32,8 @@ config (and the same ``fit_threads``) gives the same demonstrations and the same
 
 The fits run on ``fit_threads`` torch threads (default: every core), set only while fitting:
 PPO's small per-step forward passes are faster on one thread (``egos.train``), a fit's
-minibatches of 256 through the slot encoder are 1.5 times faster on two, 2.6 times fitting the
-actor alone (``value_coef`` 0; benchmarks/README.md).
+minibatches of 256 through the slot encoder are 1.5-1.6 times faster on two, 2.6-3.0 times
+fitting the actor alone (``value_coef`` 0; benchmarks/README.md).
 
 During PPO, :class:`CloningTerm` can keep going where DAgger stopped (``cloning_term_relabel``):
 the teacher labels every state of each PPO rollout, the learner's own sampled drives, and the
@@ -245,10 +245,12 @@ def _fit(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int, ep
                 values, log_prob, _ = policy.evaluate_actions(obs[batch], actions[batch])
                 value_loss = th.nn.functional.mse_loss(values.flatten(), returns[batch])
                 totals["value_loss"] += value_loss.item() * len(batch)
+                value_term = config.value_coef * value_loss
             else:  # the actor alone: the value function's forward pass would be half the work
                 log_prob = policy.get_distribution(obs[batch]).log_prob(actions[batch])
+                value_term = 0.0
             policy_loss = -log_prob.mean()
-            loss = policy_loss + config.value_coef * value_loss if fit_values else policy_loss
+            loss = policy_loss + value_term
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
