@@ -64,7 +64,7 @@ class PPOConfig:
     update_threads: int = 1
     """Torch threads for PPO's updates (and the cloning term's steps) between rollouts; driving
     stays on one. With the 256-wide slot-set policies of the teacher-D configs, 2 make an
-    update 1.55 times faster on this 2-core machine (benchmarks/README.md)."""
+    update 1.55-1.6 times faster on this 2-core machine (benchmarks/README.md)."""
     reward_scale: float = 1.0
     """The learner sees rewards times this (episode returns are logged unscaled). Eq. 4's
     +-100 give value losses of ~1e3 whose gradients swamp the policy's under SB3's global
