@@ -23,13 +23,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch as th
 from tqdm import tqdm
 
 import arena
 from arena.records import episode_records, outcome_table, read_records, write_records
 from egos.policies import POLICIES, env_settings, make_policy, record_name
 from egos.tables import cell_of, write_tables
+from egos.threads import torch_threads
 
 
 def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None,
@@ -76,9 +76,6 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
     ``max_episode_s`` [s] replaces every env's time limit (EnvConfig.max_episode_s): drives with a
     longer limit than the drive test's tell an ego that is slow from one that is stuck.
     """
-    # One torch thread: a learned ego's forward pass is tiny, and a second thread that spins
-    # against SUMO or another run on the other core costs ~10x (measured: 3 s per episode).
-    th.set_num_threads(1)
     recorded_as: dict[str, str] = {}
     plan = []
     for name in policies:
@@ -98,7 +95,10 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
                 settings["adversaries"] = {"mix": {kind: 1.0}}
             arena.make_config(**settings)  # validates sigma, names and keys before any driving
             plan.append((name, kind, sigma, settings))
-    with tqdm(total=len(plan) * len(seeds), desc="drive tests", unit="episode") as progress:
+    # One torch thread while driving (restored after): a learned ego's forward pass is tiny, and
+    # a second thread that spins against SUMO or another run on the other core costs ~10x
+    # (measured: 3 s per episode).
+    with torch_threads(1), tqdm(total=len(plan) * len(seeds), desc="drive tests", unit="episode") as progress:
         for name, kind, sigma, settings in plan:
             env = arena.parallel_env(**settings)
             try:

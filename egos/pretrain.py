@@ -35,12 +35,18 @@ PPO's small per-step forward passes are faster on one thread (``egos.train``), a
 minibatches of 256 through the slot encoder are 1.5-1.6 times faster on two, 2.6-3.0 times
 fitting the actor alone (``value_coef`` 0; benchmarks/README.md).
 
+The driving, the other part of the warm start's time, can run in ``workers`` processes
+(:class:`EpisodeWorkers`, each with its own SUMO): the episode seeds are drawn here in order
+and the workers' chunks are joined in that order, so the demonstrations are the same for any
+count. ``action_weights`` makes the cloning loss cost-sensitive (``weighted_cross_entropy``).
+
 During PPO, :class:`CloningTerm` can keep going where DAgger stopped (``cloning_term_relabel``):
 the teacher labels every state of each PPO rollout, the learner's own sampled drives, and the
 cloning term draws from those labels too.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 from collections.abc import Mapping
@@ -107,6 +113,17 @@ class PretrainConfig:
     too; the term's optimizer steps still wait for it to end."""
     fit_threads: int | None = None
     """Torch threads while fitting (the warm start's fits, not PPO); None: every core."""
+    workers: int = 1
+    """Processes that drive the demonstration and DAgger episodes, each with its own SUMO
+    (libsumo runs one simulation per process); 1: this process. The seeds, their order and the
+    demonstrations are the same for any count (a deterministic teacher; tested), so it changes
+    only how long the driving takes. Workers sit idle during the fits."""
+    action_weights: tuple[float, ...] | None = None
+    """Cost-sensitive cloning: per action (speed up, keep, slow down; the env's order) the weight
+    of a demonstration whose teacher label it is, in the fits' and the cloning term's
+    cross-entropy (a weighted mean). None: all 1. The clone's mistakes sit where the teacher's
+    decision flips; going a step early there is a near miss, waiting a step costs half a second,
+    so e.g. (1, 1, 2) moves its doubt towards slowing down."""
 
     def __post_init__(self) -> None:
         _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
@@ -129,6 +146,10 @@ class PretrainConfig:
                  "labels states for the cloning term, which is off (pretrain.cloning_term_steps 0)")
         _require(self.fit_threads is None or self.fit_threads >= 1, "pretrain.fit_threads",
                  f"must be >= 1 or null, got {self.fit_threads}")
+        _require(self.workers >= 1, "pretrain.workers", f"must be >= 1, got {self.workers}")
+        _require(self.action_weights is None or (len(self.action_weights) == 3 and all(
+            w > 0 for w in self.action_weights)), "pretrain.action_weights",
+                 f"must be three positive weights (speed up, keep, slow down) or null, got {self.action_weights}")
         if self.teacher_params:
             _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
                      f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
@@ -153,16 +174,28 @@ class Demonstrations:
                                for k in {*self.outcomes, *other.outcomes}})
 
 
+def episode_seeds(rng: np.random.Generator, episodes: int) -> list[int]:
+    """The reset seeds of ``episodes`` episodes, drawn from ``rng`` in order."""
+    return [int(rng.integers(0, 2**31 - 1)) for _ in range(episodes)]
+
+
 def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Generator, gamma: float,
                            reward_scale: float = 1.0, progress=None, driver=None) -> Demonstrations:
     """Drive ``episodes`` episodes of ``env``, each reset with a seed drawn from ``rng``, and keep
     the ``teacher``'s action for every ego state. ``driver`` (default: the teacher; both are
     objects with ``act``) picks the actions that are driven, so returns and outcomes are the
     driver's (DAgger). ``progress`` (a tqdm bar) advances once per episode."""
+    return drive_episodes(env, teacher, episode_seeds(rng, episodes), gamma=gamma, reward_scale=reward_scale,
+                          progress=progress, driver=driver)
+
+
+def drive_episodes(env, teacher, seeds: list[int], *, gamma: float, reward_scale: float = 1.0, progress=None,
+                   driver=None) -> Demonstrations:
+    """:func:`collect_demonstrations` on the given episode ``seeds``."""
     observations, actions, returns = [], [], []
     outcomes: dict[str, int] = {}
-    for _ in range(episodes):
-        obs, _ = env.reset(seed=int(rng.integers(0, 2**31 - 1)))
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
         drives: dict[str, list] = {a: [] for a in obs}
         while env.agents:
             live = {a: obs[a] for a in env.agents}
@@ -188,6 +221,81 @@ def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Genera
                           np.asarray(returns, dtype=np.float32), outcomes)
 
 
+class EpisodeWorkers:
+    """``PretrainConfig.workers`` processes that drive episodes for the warm start.
+
+    Each builds, once, the learner's env (from its ``EnvConfig``), the teacher and a copy of the
+    policy. A call hands out chunks of the episode seeds in order, with the policy's current
+    weights when the clone drives (DAgger), and joins the chunks' demonstrations in seed order,
+    so the result is :func:`drive_episodes`'s on the same seeds. Processes are spawned (a fork
+    would copy this process's SUMO connection); use it as a context manager."""
+
+    CHUNK_EPISODES = 10  # episodes per task: the bar moves often, the weights travel rarely
+
+    def __init__(self, count: int, env_config, teacher: str, teacher_params: Mapping[str, Any], *, seed: int,
+                 policy, gamma: float, reward_scale: float) -> None:
+        import multiprocessing
+
+        self.gamma, self.reward_scale = gamma, reward_scale
+        # The policy travels as its class and constructor arguments (SB3's own save recipe, which
+        # leaves out share_features_extractor: without it a policy with two encoders would come
+        # back with one), its weights as numpy arrays with each task: torch tensors sent to a
+        # process would share memory with this one's live parameters.
+        arguments = policy._get_constructor_parameters()
+        if hasattr(policy, "share_features_extractor"):
+            arguments["share_features_extractor"] = policy.share_features_extractor
+        recipe = (type(policy), arguments)
+        self.pool = multiprocessing.get_context("spawn").Pool(
+            count, initializer=_start_worker, initargs=(env_config, teacher, dict(teacher_params), seed, recipe))
+
+    def __enter__(self) -> "EpisodeWorkers":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.pool.terminate()
+        self.pool.join()
+
+    def drive(self, seeds: list[int], *, progress=None, driver=None) -> Demonstrations:
+        """The teacher's (``driver`` None) or a policy's (``driver``, of the class the workers were
+        built with) greedy episodes on ``seeds``, each state labelled by the teacher."""
+        chunks = [seeds[i:i + self.CHUNK_EPISODES] for i in range(0, len(seeds), self.CHUNK_EPISODES)]
+        weights = None if driver is None else {k: v.detach().cpu().numpy().copy()
+                                                for k, v in driver.state_dict().items()}
+        tasks = [(chunk, weights, self.gamma, self.reward_scale) for chunk in chunks]
+        joined = None
+        for part, chunk in zip(self.pool.imap(_drive_chunk, tasks), chunks):  # in seed order
+            joined = part if joined is None else joined + part
+            if progress is not None:
+                progress.update(len(chunk))
+        return joined
+
+
+_WORKER: dict[str, Any] = {}  # one worker process's env, teacher and policy (set once by _start_worker)
+
+
+def _start_worker(env_config, teacher: str, teacher_params: dict, seed: int, recipe) -> None:
+    import arena
+    from egos.policies import make_policy
+
+    th.set_num_threads(1)  # driving: tiny forward passes (egos.threads)
+    env = arena.parallel_env(config=env_config)
+    policy_class, constructor_parameters = recipe
+    policy = policy_class(**constructor_parameters)
+    policy.set_training_mode(False)
+    _WORKER.update(env=env, teacher=make_policy(teacher, env, np.random.default_rng(seed), teacher_params or None),
+                   policy=policy)
+
+
+def _drive_chunk(task) -> Demonstrations:
+    seeds, weights, gamma, reward_scale = task
+    driver = None
+    if weights is not None:
+        _WORKER["policy"].load_state_dict({k: th.from_numpy(v) for k, v in weights.items()})
+        driver = SimpleNamespace(act=functools.partial(greedy_actions, _WORKER["policy"]))
+    return drive_episodes(_WORKER["env"], _WORKER["teacher"], seeds, gamma=gamma, reward_scale=reward_scale,
+                          driver=driver)
+
+
 def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, gamma: float,
                    reward_scale: float = 1.0) -> tuple[dict, Demonstrations]:
     """Clone ``teacher`` into the SB3 actor-critic ``policy`` on ``env`` per ``config``: teacher
@@ -196,20 +304,32 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
     transitions, the teacher's outcomes, per DAgger round the clone's outcomes and its agreement
     with the teacher on the states it reached before the refit, and the last fit's losses and
     agreement."""
-    collect = functools.partial(collect_demonstrations, env, teacher, rng=np.random.default_rng([seed, 1]),
-                                gamma=gamma, reward_scale=reward_scale)
-    with tqdm(total=config.episodes, desc=f"demonstrations ({config.teacher})", unit="episode") as bar:
-        demos = collect(config.episodes, progress=bar)
-    teacher_outcomes = demos.outcomes
-    stats = clone(policy, demos, config, seed=seed)
+    rng = np.random.default_rng([seed, 1])  # the episodes' seeds, drawn in order whoever drives them
     learner = SimpleNamespace(act=functools.partial(greedy_actions, policy))
-    rounds = []
-    for round_index in range(config.dagger_rounds):
-        with tqdm(total=config.dagger_episodes, desc=f"DAgger round {round_index + 1}", unit="episode") as bar:
-            more = collect(config.dagger_episodes, progress=bar, driver=learner)
-        rounds.append({"clone_outcomes": more.outcomes, "agreement_before": agreement(policy, more)})
-        demos = demos + more
-        stats = clone(policy, demos, config, seed=seed + round_index + 1, epochs=config.dagger_epochs)
+    with contextlib.ExitStack() as stack:
+        if config.workers > 1:
+            workers = stack.enter_context(EpisodeWorkers(
+                config.workers, env.config, config.teacher, config.teacher_params, seed=seed, policy=policy,
+                gamma=gamma, reward_scale=reward_scale))
+
+            def collect(episodes, progress, dagger=False):
+                return workers.drive(episode_seeds(rng, episodes), progress=progress, driver=policy if dagger else None)
+        else:
+            def collect(episodes, progress, dagger=False):
+                return drive_episodes(env, teacher, episode_seeds(rng, episodes), gamma=gamma,
+                                      reward_scale=reward_scale, progress=progress, driver=learner if dagger else None)
+
+        with tqdm(total=config.episodes, desc=f"demonstrations ({config.teacher})", unit="episode") as bar:
+            demos = collect(config.episodes, bar)
+        teacher_outcomes = demos.outcomes
+        stats = clone(policy, demos, config, seed=seed)
+        rounds = []
+        for round_index in range(config.dagger_rounds):
+            with tqdm(total=config.dagger_episodes, desc=f"DAgger round {round_index + 1}", unit="episode") as bar:
+                more = collect(config.dagger_episodes, bar, dagger=True)
+            rounds.append({"clone_outcomes": more.outcomes, "agreement_before": agreement(policy, more)})
+            demos = demos + more
+            stats = clone(policy, demos, config, seed=seed + round_index + 1, epochs=config.dagger_epochs)
     return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}, demos
 
 
@@ -232,6 +352,7 @@ def _fit(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int, ep
     stats = {}
     n_epochs = config.epochs if epochs is None else epochs
     fit_values = config.value_coef > 0
+    weights = label_weights(config.action_weights)
     end = config.learning_rate if config.learning_rate_end is None else config.learning_rate_end
     # a bar per fit: the warm start's first fit alone runs for minutes
     for epoch in tqdm(range(n_epochs), desc=f"fitting to {len(obs)} demonstrations", unit="epoch", leave=False):
@@ -249,7 +370,7 @@ def _fit(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int, ep
             else:  # the actor alone: the value function's forward pass would be half the work
                 log_prob = policy.get_distribution(obs[batch]).log_prob(actions[batch])
                 value_term = 0.0
-            policy_loss = -log_prob.mean()
+            policy_loss = weighted_cross_entropy(log_prob, actions[batch], weights)
             loss = policy_loss + value_term
             optimizer.zero_grad()
             loss.backward()
@@ -269,8 +390,10 @@ class CloningTerm(BaseCallback):
     ``teacher`` (``cloning_term_relabel``) it first has the teacher label every observation of
     the rollout just collected and adds them to the states it draws from."""
 
-    def __init__(self, demos: Demonstrations, steps: int, batch_size: int, *, seed: int, teacher=None) -> None:
+    def __init__(self, demos: Demonstrations, steps: int, batch_size: int, *, seed: int, teacher=None,
+                 action_weights: tuple[float, ...] | None = None) -> None:
         super().__init__()
+        self.weights = label_weights(action_weights)
         self.observations = [th.as_tensor(demos.observations)]
         self.actions = [th.as_tensor(demos.actions)]
         self.steps, self.batch_size = steps, batch_size
@@ -305,7 +428,8 @@ class CloningTerm(BaseCallback):
         losses = []
         for _ in range(self.steps):
             batch = th.randint(0, len(actions), (self.batch_size,), generator=self.generator)
-            loss = -policy.get_distribution(observations[batch]).log_prob(actions[batch]).mean()
+            log_prob = policy.get_distribution(observations[batch]).log_prob(actions[batch])
+            loss = weighted_cross_entropy(log_prob, actions[batch], self.weights)
             policy.optimizer.zero_grad()
             loss.backward()
             policy.optimizer.step()
@@ -315,6 +439,20 @@ class CloningTerm(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+def label_weights(action_weights: tuple[float, ...] | None) -> th.Tensor | None:
+    """``PretrainConfig.action_weights`` as a tensor indexed by action; None stays None (all 1)."""
+    return None if action_weights is None else th.tensor(action_weights, dtype=th.float32)
+
+
+def weighted_cross_entropy(log_prob: th.Tensor, actions: th.Tensor, weights: th.Tensor | None) -> th.Tensor:
+    """The cloning loss: minus the mean log-probability of the teacher's ``actions``, each
+    weighted by its action's weight (a weighted mean, so the loss keeps its scale)."""
+    if weights is None:
+        return -log_prob.mean()
+    w = weights[actions]
+    return -(w * log_prob).sum() / w.sum()
 
 
 def agreement(policy, demos: Demonstrations) -> float:

@@ -269,7 +269,8 @@ def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path 
         p = config.pretrain
         if demos is not None and p.cloning_term_steps:
             callbacks.append(CloningTerm(demos, p.cloning_term_steps, p.cloning_term_batch, seed=config.seed,
-                                         teacher=teacher if p.cloning_term_relabel else None))
+                                         teacher=teacher if p.cloning_term_relabel else None,
+                                         action_weights=p.action_weights))
         if config.algorithm == "ppo" and config.ppo.critic_warmup_steps > 0:
             callbacks.append(CriticWarmup(config.ppo.critic_warmup_steps))
         model.learn(total_timesteps=config.budget, callback=CallbackList(callbacks), tb_log_name=config.algorithm)

@@ -572,6 +572,34 @@ def test_a_fit_without_the_value_term_leaves_the_value_function_as_it_was():
     assert not th.equal(before["action_net.weight"], after["action_net.weight"])
 
 
+def test_action_weights_move_an_ambiguous_state_towards_the_heavier_label():
+    """Cost-sensitive cloning: one state the teacher labelled "speed up" and "slow down" equally
+    often. A plain fit learns 1/2 each; slow-down labels weighing 3 times as much make the
+    weighted cross-entropy's minimum p(slow down) = 3/4."""
+    from egos.pretrain import Demonstrations, PretrainConfig, clone, weighted_cross_entropy
+
+    def fitted_probabilities(action_weights):
+        n = 256
+        demos = Demonstrations(np.ones((n, 4), np.float32), np.tile([0, 2], n // 2), np.zeros(n, np.float32), {})
+        policy = toy_policy([8])
+        clone(policy, demos, PretrainConfig(epochs=40, batch_size=64, learning_rate=1e-2, value_coef=0.0,
+                                            action_weights=action_weights), seed=0)
+        with th.no_grad():
+            return policy.get_distribution(th.ones(1, 4)).distribution.probs[0].numpy()
+
+    plain, weighted = fitted_probabilities(None), fitted_probabilities((1.0, 1.0, 3.0))
+    assert abs(plain[2] - 0.5) < 0.02 and abs(plain[0] - 0.5) < 0.02, plain
+    assert abs(weighted[2] - 0.75) < 0.02 and abs(weighted[0] - 0.25) < 0.02, weighted
+    # the loss itself: a weighted mean of minus the labels' log-probabilities
+    log_prob, labels = th.log(th.tensor([0.5, 0.25, 0.125])), th.tensor([0, 1, 2])
+    loss = weighted_cross_entropy(log_prob, labels, th.tensor([1.0, 2.0, 5.0]))
+    assert th.isclose(loss, -(log_prob * th.tensor([1.0, 2.0, 5.0])).sum() / 8.0)
+    assert th.isclose(weighted_cross_entropy(log_prob, labels, None), -log_prob.mean())
+    for bad in ([1.0, 2.0], [1.0, 0.0, 1.0]):
+        with pytest.raises(arena.ConfigError, match="pretrain.action_weights"):
+            load_config(None, {"pretrain.action_weights": bad})
+
+
 def test_evaluate_max_episode_s_replaces_the_time_limit(tmp_path):
     """The same seeds driven with the drive test's 60 s and with a 10 s limit: every drive that
     needed longer than 10 s times out under the short limit, and the run's config records it."""
@@ -604,3 +632,49 @@ def test_evaluate_refuses_two_policies_that_would_share_a_record_name(checkpoint
     with pytest.raises(ValueError, match="would both be recorded as 'cam_trusting'"):
         evaluate(["cam_trusting", "cam_trusting"], [0.0], ["honest"], [0], records_dir=tmp_path / "records", run="twins")
     assert not (tmp_path / "records").exists()
+
+
+def test_evaluate_drives_on_one_thread_and_gives_the_callers_count_back(tmp_path, monkeypatch):
+    """Drive tests run on one torch thread (a learned ego's forward pass is tiny), and a caller
+    that trains next (a sweep) finds its own thread count again."""
+    from egos import evaluate as evaluate_module
+
+    seen = []
+    drive = evaluate_module.run_drive_tests
+    monkeypatch.setattr(evaluate_module, "run_drive_tests",
+                        lambda *a, **k: (seen.append(th.get_num_threads()), drive(*a, **k))[1])
+    before = th.get_num_threads()
+    th.set_num_threads(2)
+    try:
+        evaluate_module.evaluate(["keep_speed"], [0.0], ["honest"], [0], records_dir=tmp_path / "records", run="threads")
+        assert seen == [1] and th.get_num_threads() == 2
+    finally:
+        th.set_num_threads(before)
+
+
+def test_episode_workers_give_the_warm_start_this_process_gives(make_env):
+    """pretrain.workers 2: the teacher's episodes and a DAgger round's clone-driven ones, driven
+    in two spawned processes, give the demonstrations, outcomes and fitted weights of driving
+    them here, bit for bit: the clone's weights reach the workers before each round, into a
+    policy of the same build (two encoders here, which SB3's constructor recipe leaves out)."""
+    from egos.marl import SharedPPO
+    from egos.policies import make_policy
+    from egos.pretrain import PretrainConfig, fit_to_teacher
+
+    env = make_env(observation={"extra_fields": ["heading", "signals", "present"]})
+    teacher = make_policy("cam_trusting", env, np.random.default_rng(0))
+    results = []
+    for workers in (1, 2):
+        policy = SharedPPO(env, episode_seed=0, n_steps=32, batch_size=32, n_epochs=1, seed=0,
+                           policy_kwargs={"share_features_extractor": False}).policy
+        config = PretrainConfig(teacher="cam_trusting", episodes=3, epochs=10, learning_rate=0.03, dagger_rounds=1, dagger_episodes=3,
+                                dagger_epochs=1, fit_threads=1, workers=workers)
+        stats, demos = fit_to_teacher(policy, env, teacher, config, seed=4, gamma=0.99, reward_scale=0.01)
+        results.append((stats, demos, {k: v.clone() for k, v in policy.state_dict().items()}))
+    (serial, serial_demos, serial_weights), (parallel, parallel_demos, parallel_weights) = results
+    assert serial == parallel and serial["dagger"][0]["clone_outcomes"]
+    for field in ("observations", "actions", "returns"):
+        assert np.array_equal(getattr(serial_demos, field), getattr(parallel_demos, field)), field
+    assert all(th.equal(serial_weights[k], parallel_weights[k]) for k in serial_weights)
+    with pytest.raises(arena.ConfigError, match="pretrain.workers"):
+        load_config(None, {"pretrain.workers": 0})
