@@ -20,14 +20,12 @@ import json
 import tempfile
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import torch as th
 
 import arena
-from egos.checkpoint import greedy_actions
-from egos.pretrain import EpisodeWorkers, drive_episodes, episode_seeds
+from egos.pretrain import EpisodeWorkers, drive_episodes, episode_seeds, greedy_driver
 from egos.train import load_config, make_model, make_teacher
 
 
@@ -51,7 +49,7 @@ def main(argv: list[str] | None = None) -> dict:
     try:
         with tempfile.TemporaryDirectory() as tensorboard:
             policy = make_model(config, env, Path(tensorboard)).policy
-        teacher, clone = make_teacher(config, env), SimpleNamespace(act=lambda obs: greedy_actions(policy, obs))
+        teacher, clone = make_teacher(config, env), greedy_driver(policy)
         start = time.perf_counter()
         here = [drive_episodes(env, teacher, seeds, gamma=gamma, reward_scale=scale),
                 drive_episodes(env, teacher, seeds, gamma=gamma, reward_scale=scale, driver=clone)]

@@ -230,7 +230,8 @@ class EpisodeWorkers:
     so the result is :func:`drive_episodes`'s on the same seeds. Processes are spawned (a fork
     would copy this process's SUMO connection); use it as a context manager."""
 
-    CHUNK_EPISODES = 10  # episodes per task: the bar moves often, the weights travel rarely
+    # episodes per task: the bar moves often; the weights go with each task, small beside 10 episodes
+    CHUNK_EPISODES = 10
 
     def __init__(self, count: int, env_config, teacher: str, teacher_params: Mapping[str, Any], *, seed: int,
                  policy, gamma: float, reward_scale: float) -> None:
@@ -291,7 +292,7 @@ def _drive_chunk(task) -> Demonstrations:
     driver = None
     if weights is not None:
         _WORKER["policy"].load_state_dict({k: th.from_numpy(v) for k, v in weights.items()})
-        driver = SimpleNamespace(act=functools.partial(greedy_actions, _WORKER["policy"]))
+        driver = greedy_driver(_WORKER["policy"])
     return drive_episodes(_WORKER["env"], _WORKER["teacher"], seeds, gamma=gamma, reward_scale=reward_scale,
                           driver=driver)
 
@@ -303,9 +304,9 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
     and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
     transitions, the teacher's outcomes, per DAgger round the clone's outcomes and its agreement
     with the teacher on the states it reached before the refit, and the last fit's losses and
-    agreement."""
+    agreement. With ``config.workers`` above 1 the workers build their own teacher from
+    ``config.teacher`` and ``config.teacher_params``, so ``teacher`` must be that one."""
     rng = np.random.default_rng([seed, 1])  # the episodes' seeds, drawn in order whoever drives them
-    learner = SimpleNamespace(act=functools.partial(greedy_actions, policy))
     with contextlib.ExitStack() as stack:
         if config.workers > 1:
             workers = stack.enter_context(EpisodeWorkers(
@@ -317,7 +318,8 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
         else:
             def collect(episodes, progress, dagger=False):
                 return drive_episodes(env, teacher, episode_seeds(rng, episodes), gamma=gamma,
-                                      reward_scale=reward_scale, progress=progress, driver=learner if dagger else None)
+                                      reward_scale=reward_scale, progress=progress,
+                                      driver=greedy_driver(policy) if dagger else None)
 
         with tqdm(total=config.episodes, desc=f"demonstrations ({config.teacher})", unit="episode") as bar:
             demos = collect(config.episodes, bar)
@@ -439,6 +441,11 @@ class CloningTerm(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+def greedy_driver(policy) -> SimpleNamespace:
+    """An object whose ``act`` drives an SB3 ``policy`` greedily (a DAgger round's clone)."""
+    return SimpleNamespace(act=functools.partial(greedy_actions, policy))
 
 
 def label_weights(action_weights: tuple[float, ...] | None) -> th.Tensor | None:
