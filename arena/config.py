@@ -103,6 +103,11 @@ class RewardConfig:
     """Not in eq. 4 (0 keeps it exact): added to every decision step's reward of an ego, times
     the largest closeness c in [0, 1] it had that step to any vehicle (``arena.scoring``, ground
     truth); negative values teach the margin that eq. 6's near-miss score asks for."""
+    near_miss_event: float = 0.0
+    """Not in eq. 4 either (0 keeps it exact): added once per drive, to the decision step in which
+    the drive first becomes a near miss (some vehicle's closeness rises above 0, the drive test's
+    own criterion). ``near_miss`` fades to nothing at the thresholds, where a drive test already
+    fails; this term charges a barely-near miss like a bad one (e.g. -100: it undoes the success)."""
 
 
 @dataclasses.dataclass(frozen=True)

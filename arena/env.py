@@ -73,6 +73,7 @@ class EgoTrack:
     minima: dict = dataclasses.field(default_factory=dict)  # other id -> [min TTC, min gap]
     min_gap: float = math.inf  # [m], exact below GAP_EXACT_BELOW_M, a lower bound above it
     step_closeness: float = 0.0  # largest closeness c to any vehicle since the last decision
+    near_missed: bool = False  # some closeness above 0 so far: the drive test is a near miss at best
 
     @property
     def active(self) -> bool:
@@ -298,6 +299,9 @@ class IntersectionEnv(ParallelEnv):
                 rewards[agent] = reward_cfg.step
             if reward_cfg.near_miss:
                 rewards[agent] += reward_cfg.near_miss * track.step_closeness
+            if reward_cfg.near_miss_event and track.step_closeness > 0.0 and not track.near_missed:
+                track.near_missed = True
+                rewards[agent] += reward_cfg.near_miss_event
             terminations[agent] = done and track.outcome != "timeout"
             truncations[agent] = track.outcome == "timeout"
             infos[agent] = self._final_info(track) if done else {"role": self.roles[agent]}
@@ -578,7 +582,8 @@ class IntersectionEnv(ParallelEnv):
         if exact.any():
             gaps, ttcs = gap.tolist(), ttc.tolist()
             thresholds = self.config.near_miss
-            per_step = self.config.reward.near_miss != 0.0  # only the near-miss reward term reads it
+            reward_cfg = self.config.reward
+            per_step = reward_cfg.near_miss != 0.0 or reward_cfg.near_miss_event != 0.0  # only they read it
             for e, o in np.argwhere(exact).tolist():
                 track = active_rows[e][0]
                 minima = track.minima.setdefault(ids[o], [math.inf, math.inf])

@@ -92,6 +92,27 @@ def test_near_miss_reward_term_charges_the_close_steps_only(make_env):
     assert all(r == -1.0 for r in alone["ego_0"][:-1]) and alone["ego_0"][-1] == 100.0
 
 
+def test_near_miss_event_is_charged_once_when_the_drive_becomes_a_near_miss(make_env):
+    """reward.near_miss_event lands once, on the first step with a closeness above 0, the step
+    that reward.near_miss charges first; a clean crossing never pays it."""
+    graded = make_env(n_egos=1, reward={"near_miss": -10.0})
+    graded_rewards, _, _ = run_episode(graded, seed=0, population=NEAR_MISS)
+    graded.close()
+    plain = make_env(n_egos=1)
+    base, _, _ = run_episode(plain, seed=0, population=NEAR_MISS)
+    plain.close()
+    first_close = int(np.flatnonzero(np.array(graded_rewards["ego_0"]) != np.array(base["ego_0"]))[0])
+    event = make_env(n_egos=1, reward={"near_miss_event": -50.0})
+    rewards, finals, _ = run_episode(event, seed=0, population=NEAR_MISS)
+    assert finals["ego_0"]["outcome"] == "near_miss"
+    extra = np.array(rewards["ego_0"]) - np.array(base["ego_0"])
+    assert np.flatnonzero(extra).tolist() == [first_close]
+    assert extra[first_close] == -50.0
+    alone, alone_finals, _ = run_episode(event, seed=0, population=ALONE)
+    assert alone_finals["ego_0"]["outcome"] == "success"
+    assert all(r == -1.0 for r in alone["ego_0"][:-1]) and alone["ego_0"][-1] == 100.0
+
+
 def test_near_miss_score_falls_with_closeness(make_env):
     """Ordering the staged offsets by how close the car came must order the scores the other way."""
     env = make_env(n_egos=1)
