@@ -304,6 +304,7 @@ class FakeYield(Attack):
         self.stopped_at: float | None = None
 
     def bind(self, centre_xy, stop_line_m: float) -> None:
+        """The junction this attack's stop line belongs to (the env calls it for every sender)."""
         self.centre = tuple(centre_xy)
         self.stop_line_m = float(stop_line_m)
 
@@ -337,7 +338,6 @@ class FakeYield(Attack):
             if not approaching or to_line > cam[SPEED] ** 2 / (2 * p.decel_mps2):
                 return cam
             self.claim_s, self.claim_v = self.path_s[-1], cam[SPEED]
-            self.stop_distance = self.claim_s + max(to_line, 0.0)
             return cam
         if self.stopped_at is None:
             accel = -p.decel_mps2

@@ -51,9 +51,6 @@ class PassiveNonEvident(AdversaryBehaviour):
         self.insist_on_right_of_way = params.insist_on_right_of_way
 
     def on_insert(self, env) -> None:
-        bind = getattr(self.attack, "bind", None)
-        if bind is not None:  # an attack that needs the junction (where its stop line is)
-            bind(env.scenario.centre_xy, env.geometry.stop_line_distance(env.scenario.centre_xy))
         vehicle = env.sim.sumo.vehicle
         if self.speed_factor is not None:
             vehicle.setSpeedFactor(self.vehicle_id, self.speed_factor)

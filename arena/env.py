@@ -202,13 +202,13 @@ class IntersectionEnv(ParallelEnv):
                                   [geometry.route_paths(*movement_edges(v.route_id)) for v in population.vehicles])
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
         for vehicle_id, behaviour in self._adversaries.items():
-            self.channel.set_hook(vehicle_id, behaviour.attack)
+            self._install_attack(vehicle_id, behaviour.attack)
         params = self.config.adversaries.attack_params
         for spec in population.attackers:
             if spec.attack is not None:
                 own_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
-                self.channel.set_hook(spec.vehicle_id,
-                                      registry.make_attack(spec.attack, params.get(spec.attack, {}), own_rng))
+                self._install_attack(spec.vehicle_id,
+                                     registry.make_attack(spec.attack, params.get(spec.attack, {}), own_rng))
         defence = self.config.misbehaviour.defence
         if defence != "off":
             from arena.misbehaviour import MisbehaviourDetector
@@ -373,6 +373,13 @@ class IntersectionEnv(ParallelEnv):
     # -- internals -----------------------------------------------------------------------------------
     def _now(self) -> float:
         return round(self._step_index * STEP_LENGTH_S, 6)
+
+    def _install_attack(self, vehicle_id: str, attack) -> None:
+        """Make ``attack`` the hook of ``vehicle_id``'s CAMs; an attack that needs the junction
+        (``registry.CamAttack.bind``) is bound to it first, whoever sends through it."""
+        if attack is not None and hasattr(attack, "bind"):
+            attack.bind(self.scenario.centre_xy, self.geometry.stop_line_distance(self.scenario.centre_xy))
+        self.channel.set_hook(vehicle_id, attack)
 
     def _make_adversaries(self, population: Population, rng: np.random.Generator) -> dict:
         """One behaviour per adversary, each with its own generator drawn from the env's."""

@@ -31,7 +31,6 @@ from arena.config import MisbehaviourConfig
 from arena.junction import off_road
 
 CHECKS = {"off_road": 1, "speed": 2, "accel": 4, "consistency": 8, "appearance": 16, "time": 32, "range": 64}
-DRIVING_CHECKS = ("speed", "accel")  # the checks that a claim of truthful driving can fail too
 
 
 def check_names(flags: int) -> list[str]:

@@ -10,7 +10,7 @@ sigma_train (the sigma a learned policy trained at; NaN for scripted ones), sigm
 adversary_mix (the kinds and weights sigma drew from), n_adversaries, seed, episode, agent,
 route, outcome, dt, min_ttc_s, min_gap_m, crossing_time_s, collision_partner,
 collision_partner_kind, collision_partner_attack (the partner's CAM attack, if an adversary),
-sumo_seed.
+sumo_seed, split (the seed split of the episode's seed, ``arena.splits``).
 """
 from __future__ import annotations
 
@@ -22,9 +22,12 @@ from typing import Iterable
 
 import pandas as pd
 
+from arena.splits import split_of
+from arena.stats import mean_interval, rate_interval
+
 RECORD_COLUMNS = ("run", "scenario", "policy", "sigma_train", "sigma", "adversary_mix", "n_adversaries", "seed", "episode", "agent",
                   "route", "outcome", "dt", "min_ttc_s", "min_gap_m", "crossing_time_s", "collision_partner",
-                  "collision_partner_kind", "collision_partner_attack", "sumo_seed")
+                  "collision_partner_kind", "collision_partner_attack", "sumo_seed", "split")
 
 
 def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str, seed: int, episode: int,
@@ -47,7 +50,7 @@ def episode_records(env, final_infos: dict[str, dict], *, run: str, policy: str,
             "min_gap_m": info["min_gap_m"], "crossing_time_s": info["crossing_time_s"],
             "collision_partner": info["collision_partner"], "collision_partner_kind": info["collision_partner_kind"],
             "collision_partner_attack": partner.attack if partner is not None else None,
-            "sumo_seed": env.sumo_seed,
+            "sumo_seed": env.sumo_seed, "split": split_of(seed),
         })
     return rows
 
@@ -78,28 +81,28 @@ def read_records(folder: str | Path) -> pd.DataFrame:
     return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
 
 
-def mean_ci95(values) -> tuple[float, float]:
-    """Mean and the half-width of its 95 % normal-approximation confidence interval."""
-    values = [float(v) for v in values]
-    n = len(values)
-    if n == 0:
-        return math.nan, math.nan
-    mean = sum(values) / n
-    if n == 1:
-        return mean, math.nan
-    var = sum((v - mean) ** 2 for v in values) / (n - 1)
-    return mean, 1.96 * math.sqrt(var / n)
+OUTCOMES = ("success", "near_miss", "collision", "timeout")
 
 
 def outcome_table(records: pd.DataFrame, by: str | list[str] = "policy") -> pd.DataFrame:
-    """Per group: drives, the rate of each outcome with its 95 % interval, and mean DT."""
+    """Per group: drives, episodes, the seed splits, each outcome's rate with its 95 % interval
+    (``<outcome>_rate``, ``_low``, ``_high``: Wilson, clustered by episode seed, ``arena.stats``)
+    and mean DT with its clustered interval."""
     keys = [by] if isinstance(by, str) else list(by)
     rows = []
     for key, group in records.groupby(keys, sort=True):
         row = dict(zip(keys, key if isinstance(key, tuple) else (key,)))
-        row["drives"] = len(group)
-        for outcome in ("success", "near_miss", "collision", "timeout"):
-            row[f"{outcome}_rate"], row[f"{outcome}_ci95"] = mean_ci95(group["outcome"] == outcome)
-        row["mean_dt"], row["mean_dt_ci95"] = mean_ci95(group["dt"])
+        row["drives"], row["episodes"] = len(group), group["seed"].nunique()
+        row["split"] = ",".join(sorted(group["split"].dropna().unique())) if "split" in group else ""
+        episodes = group["seed"].to_numpy()
+        for outcome in OUTCOMES:
+            row[f"{outcome}_rate"], row[f"{outcome}_low"], row[f"{outcome}_high"] = rate_interval(
+                (group["outcome"] == outcome).to_numpy(), episodes)
+        row["mean_dt"], row["mean_dt_low"], row["mean_dt_high"] = mean_interval(group["dt"].to_numpy(), episodes)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def interval_text(rate: float, low: float, high: float, digits: int = 3) -> str:
+    """"0.953 [0.929, 0.969]": a figure with its 95 % interval."""
+    return f"{rate:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"

@@ -27,6 +27,10 @@ ADVERSARY_GROUP = "arena.adversaries"
 
 
 class CamAttack(Protocol):
+    """A CAM hook: ``__call__(true_cam, rng) -> claimed_cam``. An attack that needs to know the
+    junction may also define ``bind(centre_xy, stop_line_m)``: the env calls it once per episode,
+    before the first CAM, for every sender whose hook it is (scripted adversary or learned attacker)."""
+
     plausible: bool
 
     def __call__(self, cam: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...

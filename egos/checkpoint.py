@@ -73,8 +73,10 @@ def git_revision() -> str:
 
 
 def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, observation_layout: dict,
-                    config: dict, extra: dict | None = None) -> Path:
-    """Write ``policy`` as a checkpoint folder at ``path`` (atomically; an existing one is replaced)."""
+                    config: dict, extra: dict | None = None, attach=None) -> Path:
+    """Write ``policy`` as a checkpoint folder at ``path`` (atomically; an existing one is replaced).
+    ``attach(folder) -> dict``: writes more files into the folder before it is renamed into place,
+    and returns their entries for ``meta.json`` (e.g. ``egos.learner.save_demonstrations``)."""
     path = Path(path)
     tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex}"
     tmp.mkdir(parents=True)
@@ -95,6 +97,8 @@ def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, obs
             "weights_sha256": _sha256(tmp / WEIGHTS),
             **(extra or {}),
         }
+        if attach is not None:
+            meta.update(attach(tmp))
         (tmp / META).write_text(json.dumps(meta, indent=2, default=str))
         if path.exists():
             old = path.parent / f".{path.name}.old-{uuid.uuid4().hex}"

@@ -19,18 +19,19 @@ import numpy as np
 from tqdm import tqdm
 
 import arena
-from arena.records import outcome_table, read_records, write_records
+from arena.records import interval_text, outcome_table, read_records, write_records
 from egos.evaluate import run_drive_tests
-from egos.scripted import make_scripted
+from egos.policies import make_policy
 
 
 def format_table(table) -> str:
-    header = f"{'policy':<12} {'drives':>6} {'success':>14} {'near miss':>14} {'collision':>14} {'timeout':>14} {'mean DT':>14}"
+    header = f"{'policy':<12} {'drives':>6} {'success':>18} {'near miss':>18} {'collision':>18} {'timeout':>18} {'mean DT':>18}"
     lines = [header, "-" * len(header)]
     for _, r in table.iterrows():
-        cells = [f"{r[f'{o}_rate']:.2f} ± {r[f'{o}_ci95']:.2f}" for o in ("success", "near_miss", "collision", "timeout")]
-        cells.append(f"{r['mean_dt']:.3f} ± {r['mean_dt_ci95']:.3f}")
-        lines.append(f"{r['policy']:<12} {r['drives']:>6} " + " ".join(f"{c:>14}" for c in cells))
+        cells = [interval_text(r[f"{o}_rate"], r[f"{o}_low"], r[f"{o}_high"], 2)
+                 for o in ("success", "near_miss", "collision", "timeout")]
+        cells.append(interval_text(r["mean_dt"], r["mean_dt_low"], r["mean_dt_high"], 2))
+        lines.append(f"{r['policy']:<12} {r['drives']:>6} " + " ".join(f"{c:>18}" for c in cells))
     return "\n".join(lines)
 
 
@@ -45,12 +46,15 @@ def main(argv: list[str] | None = None) -> Path:
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
     names = [p.strip() for p in args.policies.split(",") if p.strip()]
-    policies = [make_scripted(name, np.random.default_rng(args.seed)) for name in names]
-
     run = f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir = Path(args.out) / run
     records_dir = run_dir / "records"
     env = arena.parallel_env(scenario=args.scenario)
+    try:
+        policies = [make_policy(name, env, np.random.default_rng(args.seed)) for name in names]
+    except ValueError as exc:
+        env.close()
+        parser.error(str(exc))
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "config.json").write_text(json.dumps(
         {"env": arena.config_to_dict(env.config), "policies": names, "seeds": [args.seed, args.seed + args.episodes - 1]},

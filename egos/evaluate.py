@@ -1,12 +1,14 @@
 """Drive tests of an ego policy against adversaries at given sigma values.
 
-    python -m egos.evaluate --policy cam_trusting|keep_speed|random|sumo_driver|CHECKPOINT --sigma 0,0.1,0.3,0.5 \\
-        --kinds passive_non_evident,active_evident --episodes 200 [--seed 0] [--scenario ...] [--ego-arms N,S] \\
-        [--max-episode-s 90] [--out runs]
+    python -m egos.evaluate --policy cam_trusting|cam_trusting@D|keep_speed|random|sumo_driver|CHECKPOINT \\
+        --sigma 0,0.1,0.3,0.5 --kinds passive_non_evident,active_evident --episodes 200 [--split test|tune] \\
+        [--offset 0] [--scenario ...] [--ego-arms N,S] [--max-episode-s 90] [--out runs]
 
-Every policy drives every cell (adversary kind, sigma_test) on the same seeds (seed .. seed +
-episodes - 1), so all comparisons are paired; sigma = 0 is one honest cell. Prints per policy
-and cell the collision, near-miss, success and timeout rates and mean DT with 95 % intervals,
+Every policy drives every cell (adversary kind, sigma_test) on the same seeds (the split's
+seeds from ``--offset``, ``arena.splits``; default the test split), so all comparisons are
+paired; sigma = 0 is one honest cell. Choose recipes on ``--split tune``; report on test.
+Prints per policy and cell the collision, near-miss, success and timeout rates (Wilson
+intervals clustered by episode, ``arena.stats``) and mean DT with 95 % intervals,
 and writes under ``OUT/evaluate-<time>/``: per-episode records (``arena.records``, one call to
 read), the resolved settings, and the sigma_train x sigma_test tables (``egos.tables``:
 ``tables.md`` and heatmaps). A CAM-trusting variant is named with its parameters, e.g.
@@ -26,7 +28,8 @@ import numpy as np
 from tqdm import tqdm
 
 import arena
-from arena.records import episode_records, outcome_table, read_records, write_records
+from arena.records import episode_records, interval_text, outcome_table, read_records, write_records
+from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.policies import POLICIES, env_settings, make_policy, record_name
 from egos.tables import cell_of, write_tables
 from egos.threads import torch_threads
@@ -114,13 +117,14 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
 
 def format_cells(table) -> str:
     width = max([28, *(len(name) for name in table["policy"])])  # checkpoint names differ only at the end
-    header = (f"{'policy':<{width}} {'adversaries':<20} {'sigma':>5} {'drives':>6} {'collision':>13} {'near miss':>13} "
-              f"{'success':>13} {'timeout':>13} {'mean DT':>15}")
+    columns = ("collision", "near_miss", "success", "timeout", "mean_dt")
+    header = (f"{'policy':<{width}} {'adversaries':<20} {'sigma':>5} {'split':>5} {'drives':>6} "
+              + " ".join(f"{c.replace('_', ' '):>21}" for c in columns))
     lines = [header, "-" * len(header)]
     for _, r in table.iterrows():
-        rates = [f"{r[f'{o}_rate']:.3f}±{r[f'{o}_ci95']:.3f}" for o in ("collision", "near_miss", "success", "timeout")]
-        lines.append(f"{r['policy']:<{width}} {r['cell']:<20} {r['sigma']:>5.2f} {r['drives']:>6} "
-                     + " ".join(f"{c:>13}" for c in rates) + f" {r['mean_dt']:>8.3f}±{r['mean_dt_ci95']:.3f}")
+        cells = [interval_text(r[f"{c}_rate" if c != "mean_dt" else c], r[f"{c}_low"], r[f"{c}_high"]) for c in columns]
+        lines.append(f"{r['policy']:<{width}} {r['cell']:<20} {r['sigma']:>5.2f} {r['split']:>5} {r['drives']:>6} "
+                     + " ".join(f"{c:>21}" for c in cells))
     return "\n".join(lines)
 
 
@@ -133,7 +137,10 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--kinds", default="passive_non_evident,active_evident",
                         help="comma-separated adversary kinds (arena.registry.adversary_kinds())")
     parser.add_argument("--episodes", type=int, default=50, help="episodes per cell")
-    parser.add_argument("--seed", type=int, default=0, help="first seed; the same seeds for every policy and cell")
+    parser.add_argument("--split", default="test", choices=EVALUATION_SPLITS,
+                        help="seed split (arena.splits): choose recipes on tune, report on test (default)")
+    parser.add_argument("--offset", type=int, default=0,
+                        help="first seed's offset in the split; the same seeds for every policy and cell")
     parser.add_argument("--scenario", default=arena.DEFAULT_SCENARIO, choices=arena.available_scenarios())
     parser.add_argument("--ego-arms", default=None,
                         help="comma-separated arms the egos start on, e.g. N,S (cross_priority's minor road); default any")
@@ -152,7 +159,10 @@ def main(argv: list[str] | None = None) -> Path:
     run = f"evaluate-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir = Path(args.out) / run
     records_dir = run_dir / "records"
-    seeds = [args.seed + i for i in range(args.episodes)]
+    try:
+        seeds = split_seeds(args.split, args.episodes, args.offset)
+    except ValueError as exc:
+        parser.error(str(exc))
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
         ego_arms = None if args.ego_arms is None else tuple(a.strip() for a in args.ego_arms.split(",") if a.strip())
@@ -161,14 +171,15 @@ def main(argv: list[str] | None = None) -> Path:
     except ValueError as exc:  # a bad policy, sigma, kind or key: one clear message
         parser.error(str(exc))
     (run_dir / "config.json").write_text(json.dumps(
-        {"policies": policies, "seeds": [seeds[0], seeds[-1]],
+        {"policies": policies, "split": args.split, "seeds": [seeds[0], seeds[-1]],
          "cells": [{**p, "settings": arena.config_to_dict(arena.make_config(**p["settings"]))} for p in plan]},
         indent=2))
     records = read_records(records_dir)
     records["cell"] = cell_of(records)
     table = outcome_table(records, by=["policy", "cell", "sigma"])
-    print(f"\nDrive tests on {args.scenario}, {args.episodes} episodes per cell, "
-          f"{records['agent'].nunique()} egos per episode (rates with 95 % intervals):\n")
+    print(f"\nDrive tests on {args.scenario}, {args.episodes} episodes per cell ({args.split} split, seeds "
+          f"{seeds[0]}-{seeds[-1]}), {records['agent'].nunique()} egos per episode (95 % intervals clustered by "
+          f"episode):\n")
     print(format_cells(table))
     tables = write_tables(records, run_dir)
     print(f"\nsigma tables: {tables.resolve()} (and mean_dt.png, collision_rate.png, near_miss_rate.png)")

@@ -12,7 +12,9 @@ the paper's cooperative MARL) in a single batched forward pass, and each transit
 to its ego's column only, with that ego's own observation, reward and done. A finished ego's
 column simply waits for the next episode; the rollout ends when every column holds ``n_steps``
 real transitions (transitions beyond that are used to drive, not to learn). Columns then enter
-the buffer as SB3's "environments", so GAE, the PPO update and logging are SB3's own.
+the buffer as SB3's "environments", so GAE and logging are SB3's own; the PPO update is SB3's
+written out with a critic warm-up phase and an auxiliary cloning loss (:meth:`SharedPPO.train`).
+Training episodes draw their seeds from the train split (``arena.splits``).
 Truncated drives are bootstrapped with the value of their last observation, as SB3 does.
 """
 from __future__ import annotations
@@ -27,9 +29,10 @@ from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
+from arena.splits import draw_training_seed
 from egos.threads import torch_threads
 
 
@@ -87,7 +90,7 @@ class EpisodeDriver:
         self._lengths: dict[str, int] = {}
 
     def _new_episode(self) -> None:
-        self._observations, _ = self.parallel_env.reset(seed=int(self._episode_rng.integers(0, 2**31 - 1)))
+        self._observations, _ = self.parallel_env.reset(seed=draw_training_seed(self._episode_rng))
         self._returns = {a: 0.0 for a in self._observations}
         self._lengths = {a: 0 for a in self._observations}
 
@@ -201,12 +204,21 @@ class SharedPPO(PPO):
         update_threads: torch threads for the work between rollouts (the callbacks' rollout-end
             work and PPO's update: large batches); None leaves the count alone. Driving stays
             on the process's count.
+        critic_warmup_steps: the learner's first phase: while its agent steps (``steps_before``
+            plus this run's) are at most this, an update optimises the value loss alone.
+        steps_before: agent steps the learner made before this run (a league's later phases).
         **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per agent).
+
+    ``cloning`` (set by ``egos.learner.make_learner``): an auxiliary cloning loss
+    (``egos.learner.CloningLoss``) added to every minibatch's loss, at its scheduled weight,
+    outside the critic warm-up. The update (:meth:`train`) is SB3's PPO update written out
+    here with those two additions, so the whole loss is readable in one place.
     """
 
     def __init__(self, parallel_env, *, episode_seed: int = 0, on_transition: Callable | None = None,
                  policy: str = "MlpPolicy", n_slots: int | None = None, reward_scale: float = 1.0,
-                 update_threads: int | None = None, **ppo_kwargs) -> None:
+                 update_threads: int | None = None, critic_warmup_steps: int = 0, steps_before: int = 0,
+                 **ppo_kwargs) -> None:
         agents = list(parallel_env.possible_agents)
         observation_space, action_space = shared_spaces(parallel_env)
         super().__init__(policy, SpacesOnlyVecEnv(n_slots or len(agents), observation_space, action_space),
@@ -218,13 +230,93 @@ class SharedPPO(PPO):
         self.on_transition = on_transition
         self.reward_scale = reward_scale
         self.update_threads = update_threads
+        self.critic_warmup_steps = critic_warmup_steps
+        self.steps_before = steps_before
+        self.cloning = None
 
     def _between_rollouts(self):
         return torch_threads(self.update_threads) if self.update_threads else contextlib.nullcontext()
 
+    @property
+    def learner_steps(self) -> int:
+        """Agent steps of this learner's life: before this run and in it."""
+        return self.steps_before + self.num_timesteps
+
+    def in_critic_warmup(self) -> bool:
+        """True while the update is the critic's alone (an update on a rollout that ends exactly
+        at ``critic_warmup_steps`` still is)."""
+        return self.learner_steps <= self.critic_warmup_steps
+
     def train(self) -> None:
         with self._between_rollouts():
-            super().train()
+            self._update()
+
+    def _update(self) -> None:
+        """One PPO update on the rollout buffer (SB3's, see the class docstring)."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        clip_range = self.clip_range(self._current_progress_remaining)
+        clip_range_vf = None if self.clip_range_vf is None else self.clip_range_vf(self._current_progress_remaining)
+        critic_only = self.in_critic_warmup()
+        cloning_weight = 0.0
+        if self.cloning is not None:
+            self.cloning.add_rollout(self.rollout_buffer.observations)  # before get() shuffles the buffer
+            cloning_weight = 0.0 if critic_only else self.cloning.weight_at(self.learner_steps)
+        logs: dict[str, list[float]] = {k: [] for k in ("entropy_loss", "policy_gradient_loss", "value_loss",
+                                                        "approx_kl", "clip_fraction", "cloning_loss")}
+        continue_training = True
+        for epoch in range(self.n_epochs):
+            for data in self.rollout_buffer.get(self.batch_size):
+                actions = data.actions.long().flatten()
+                values, log_prob, entropy = self.policy.evaluate_actions(data.observations, actions)
+                values = values.flatten()
+                advantages = data.advantages
+                if self.normalize_advantage and len(advantages) > 1:
+                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+                ratio = th.exp(log_prob - data.old_log_prob)
+                policy_loss = -th.min(advantages * ratio,
+                                      advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
+                values_pred = values if clip_range_vf is None else data.old_values + th.clamp(
+                    values - data.old_values, -clip_range_vf, clip_range_vf)
+                value_loss = th.nn.functional.mse_loss(data.returns, values_pred)
+                entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+                if critic_only:  # the warm-up phase: the actor's own weights get no gradient
+                    loss = self.vf_coef * value_loss
+                else:
+                    loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+                if cloning_weight > 0:
+                    cloning_loss = self.cloning.loss(self.policy)
+                    loss = loss + cloning_weight * cloning_loss
+                    logs["cloning_loss"].append(cloning_loss.item())
+                with th.no_grad():
+                    log_ratio = log_prob - data.old_log_prob
+                    approx_kl = float(th.mean((th.exp(log_ratio) - 1) - log_ratio))
+                logs["policy_gradient_loss"].append(policy_loss.item())
+                logs["value_loss"].append(value_loss.item())
+                logs["entropy_loss"].append(entropy_loss.item())
+                logs["approx_kl"].append(approx_kl)
+                logs["clip_fraction"].append(float(th.mean((th.abs(ratio - 1) > clip_range).float())))
+                if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
+                    continue_training = False
+                    break
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+            self._n_updates += 1
+            if not continue_training:
+                break
+        for key, values in logs.items():
+            if values:
+                self.logger.record(f"train/{key}", float(np.mean(values)))
+        self.logger.record("train/explained_variance", float(explained_variance(
+            self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())))
+        self.logger.record("train/critic_warmup", int(critic_only))
+        if self.cloning is not None:
+            self.logger.record("train/cloning_weight", cloning_weight)
+            self.logger.record("train/cloning_states", self.cloning.labelled)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
 
     def collect_rollouts(self, env, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         self.policy.set_training_mode(False)

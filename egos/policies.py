@@ -3,9 +3,12 @@
     make_policy("cam_trusting", env, rng)
     make_policy("runs/train-.../checkpoints/step-000020000", env, rng)   # a learned ego
     make_policy("cam_trusting:margin_s=3:right_of_way=true", env, rng)  # with CamTrustingParams
+    make_policy("cam_trusting@D", env, rng)                             # teacher D (a preset)
+    make_policy("cam_trusting@D:margin_s=3", env, rng)                  # teacher D with one field changed
 
 A CAM-trusting ego's parameters can ride in its name (``NAME:field=value:...``, booleans as
-true/false), so every command that takes a policy name takes a variant too, and its records
+true/false), and a named preset of them (``cam_trusting@D``, ``egos.rule_based.TEACHER_PRESETS``)
+too, so every command that takes a policy name takes a variant or a teacher, and its records
 carry the whole name.
 
 Every policy maps a dict of observations (agent -> vector) to a dict of actions
@@ -20,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from egos.checkpoint import CheckpointError, LearnedEgo, checkpoint_name, read_meta
-from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, params_from
+from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, params_from, preset_params
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
 POLICIES = ("cam_trusting", "keep_speed", "random", "sumo_driver")
@@ -32,10 +35,16 @@ def _is_checkpoint(name: str) -> bool:
 
 def parse_policy(spec: str) -> tuple[str, dict[str, Any]]:
     """("cam_trusting", {"margin_s": 3.0, "right_of_way": True}) from
-    "cam_trusting:margin_s=3:right_of_way=true"; any other name comes back with no parameters."""
-    if not spec.startswith("cam_trusting:"):
+    "cam_trusting:margin_s=3:right_of_way=true"; "cam_trusting@D" gives teacher D's parameters,
+    "cam_trusting@D:margin_s=3" those with one changed; any other name comes back with none."""
+    if not (spec.startswith("cam_trusting:") or spec.startswith("cam_trusting@")):
         return spec, {}
-    name, *pairs = spec.split(":")
+    head, *pairs = spec.split(":")
+    name, _, preset = head.partition("@")
+    try:
+        base = preset_params(preset) if preset else {}
+    except ValueError as exc:
+        raise ValueError(f"policy {spec!r}: {exc}") from None
     params: dict[str, Any] = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
@@ -50,7 +59,7 @@ def parse_policy(spec: str) -> tuple[str, dict[str, Any]]:
             params[key] = float(text)
         except ValueError:
             raise ValueError(f"policy {spec!r}: {key} must be a number or true/false, got {text!r}") from None
-    return name, params
+    return name, {**base, **params}
 
 
 def record_name(spec: str) -> str:

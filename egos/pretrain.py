@@ -7,11 +7,13 @@ brake, so PPO sees almost no advantage for braking and learns it slowly (measure
 rear-ends standing queues in ~13 % of its drives after 300,000 agent steps). A teacher that
 already drives shows the learner those sequences.
 
-How (``TrainConfig.pretrain``):
+How (:class:`WarmStartConfig`, run by ``python -m egos.warm_start``, which writes the clone as a
+checkpoint for any learner's ``init``):
 
 1. :func:`collect_demonstrations` drives ``episodes`` episodes of the *learner's own env* with
    the teacher (any ``egos.policies`` name that drives this env, e.g. "cam_trusting", or a
-   checkpoint), on seeds drawn from the run's seed (a stream of its own), and keeps every ego transition's observation,
+   checkpoint), on train-split seeds drawn from the run's seed (a stream of its own), and keeps
+   every ego transition's observation,
    the teacher's action, and the discounted return of the rest of that ego's drive (eq. 4's
    rewards times ``reward_scale``, as the learner sees them; a drive cut by the time limit counts
    as ended there).
@@ -28,54 +30,54 @@ How (``TrainConfig.pretrain``):
 PPO then starts from these weights: its rollouts are the cloned policy's own (sampled) drives,
 its critic starts from the teacher's returns instead of zero (with ``value_coef`` 0 the fit
 leaves the critic alone, and a critic warm-up teaches it the clone's own returns). Everything is seeded: the same
-config (and the same ``fit_threads``) gives the same demonstrations and the same cloned weights.
+config (and the same ``runtime.fit_threads``) gives the same demonstrations and the same cloned weights.
 
-The fits run on ``fit_threads`` torch threads (default: every core), set only while fitting:
+The fits run on ``runtime.fit_threads`` torch threads (default: every core), set only while fitting:
 PPO's small per-step forward passes are faster on one thread (``egos.train``), a fit's
 minibatches of 256 through the slot encoder are 1.5-1.6 times faster on two, 2.6-3.0 times
 fitting the actor alone (``value_coef`` 0; benchmarks/README.md).
 
-The driving, the other part of the warm start's time, can run in ``workers`` processes
+The driving, the other part of the warm start's time, can run in ``runtime.workers`` processes
 (:class:`EpisodeWorkers`, each with its own SUMO): the episode seeds are drawn here in order
 and the workers' chunks are joined in that order, so the demonstrations are the same for any
 count. ``action_weights`` makes the cloning loss cost-sensitive (``weighted_cross_entropy``).
 
-During PPO, :class:`CloningTerm` can keep going where DAgger stopped (``cloning_term_relabel``):
-the teacher labels every state of each PPO rollout, the learner's own sampled drives, and the
-cloning term draws from those labels too.
+During PPO, the learner's cloning loss (``egos.learner.CloningConfig``) can keep going where
+DAgger stopped: with a ``cloning.teacher`` every state of each PPO rollout is labelled too.
 """
 from __future__ import annotations
 
 import contextlib
 import dataclasses
 import functools
-from collections.abc import Mapping
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
-from arena.config import ConfigError, _require
+from arena.config import ConfigError, EnvConfig, _require
+from arena.splits import draw_training_seed
 from egos.checkpoint import greedy_actions
-from egos.rule_based import params_from
+from egos.learner import (LearnerConfig, RuntimeConfig, check_action_weights, label_weights, refuse_unsupported,
+                          weighted_cross_entropy)
+from egos.policies import check_policy
 from egos.threads import torch_threads
 
 
 @dataclasses.dataclass(frozen=True)
-class PretrainConfig:
-    """Behaviour cloning before PPO (off when ``teacher`` is None)."""
+class WarmStartConfig:
+    """A warm start (``python -m egos.warm_start``): the teacher, the fits, the evaluation of the
+    clone on the tune split, the env and the learner whose network is cloned."""
 
-    teacher: str | None = None
-    """An ego policy name (``egos.policies``; it must drive the learner's env, so not "sumo_driver")
-    or a checkpoint folder; None: no warm start."""
-    teacher_params: Mapping[str, Any] = dataclasses.field(default_factory=dict)
-    """For the "cam_trusting" teacher: :class:`egos.rule_based.CamTrustingParams` fields to change,
-    e.g. {"margin_s": 3.0, "headway_s": 2.0} (a more careful teacher than the yardstick)."""
+    seed: int = 0
+    """Seeds the policy's initialisation, the demonstration seeds and the fits' minibatches."""
+    teacher: str = "cam_trusting@D"
+    """An ego policy name that drives the learner's env (``egos.policies``: a preset such as
+    "cam_trusting@D", a variant, or a checkpoint folder; not "sumo_driver")."""
     episodes: int = 500
-    """Teacher episodes to learn from (each ~36 decisions per ego)."""
+    """Teacher episodes to learn from (each ~36 decisions per ego), on train-split seeds."""
     epochs: int = 5
     """Passes over the demonstrations."""
     batch_size: int = 256
@@ -83,7 +85,7 @@ class PretrainConfig:
     learning_rate_end: float | None = None
     """None: every epoch at ``learning_rate``; a rate: it falls geometrically from
     ``learning_rate`` in the first epoch to this in the last: a finer fit at the end, which
-    raises the agreement with the teacher (README, *Learned egos*)."""
+    raises the agreement with the teacher (results/learned_egos.md)."""
     value_coef: float = 0.5
     """Weight of the value head's squared error against the demonstrations' returns. 0: the fit
     leaves the value function as initialised and skips its forward pass, about half of a fit's
@@ -97,66 +99,51 @@ class PretrainConfig:
     dagger_episodes: int = 200
     dagger_epochs: int = 5
     """Passes over all demonstrations so far in each DAgger refit (it starts from the last fit)."""
-    cloning_term_steps: int = 0
-    """Keep cloning during PPO (the demonstration term of DAPG, Rajeswaran et al. 2018): before
-    each PPO update, this many optimizer steps on the policy's cross-entropy against the teacher's
-    actions, on minibatches of ``cloning_term_batch`` drawn from the warm start's demonstrations.
-    Plain PPO from a clone wore its driving down in every run measured; this holds it near the
-    teacher while PPO works on the rest (README, *Learned egos*). 0: off. Not during a critic
-    warm-up (the actor is frozen then)."""
-    cloning_term_batch: int = 512
-    cloning_term_relabel: bool = False
-    """With the cloning term: the teacher also labels every state of each PPO rollout (the
-    learner's own sampled drives, all of them real transitions) and the term draws its
-    minibatches from those labels as well as from the warm start's demonstrations: DAgger
-    carried on through PPO, at no extra simulation. Labels are gathered during a critic warm-up
-    too; the term's optimizer steps still wait for it to end."""
-    fit_threads: int | None = None
-    """Torch threads while fitting (the warm start's fits, not PPO); None: every core."""
-    workers: int = 1
-    """Processes that drive the demonstration and DAgger episodes, each with its own SUMO
-    (libsumo runs one simulation per process); 1: this process. The seeds, their order and the
-    demonstrations are the same for any count (a deterministic teacher; tested), so it changes
-    only how long the driving takes. Workers sit idle during the fits."""
     action_weights: tuple[float, ...] | None = None
     """Cost-sensitive cloning: per action (speed up, keep, slow down; the env's order) the weight
-    of a demonstration whose teacher label it is, in the fits' and the cloning term's
-    cross-entropy (a weighted mean). None: all 1. The clone's mistakes sit where the teacher's
-    decision flips; going a step early there is a near miss, waiting a step costs half a second,
-    so e.g. (1, 1, 2) moves its doubt towards slowing down."""
+    of a demonstration whose teacher label it is, in the fits' cross-entropy (a weighted mean).
+    None: all 1. The clone's mistakes sit where the teacher's decision flips; going a step early
+    there is a near miss, waiting a step costs half a second, so e.g. (1, 1, 2) moves its doubt
+    towards slowing down."""
+    tune_episodes: int = 100
+    """Episodes of the tune split (``arena.splits``) on which the teacher and the clone are
+    driven greedily after the fit; their outcomes go into the checkpoint's metadata. 0: none."""
+    store_demonstrations: bool = True
+    """Keep every labelled state with the checkpoint (``demonstrations.npz``), for a learner's
+    cloning loss (``cloning.demonstrations``)."""
+    env: EnvConfig = EnvConfig()
+    learner: LearnerConfig = LearnerConfig()
+    """The learner the clone is for: its ``ppo`` network, gamma and reward scale."""
+    runtime: RuntimeConfig = RuntimeConfig()
+    """``workers`` drive the episodes in that many processes (same demonstrations for any count);
+    ``fit_threads`` for the fits."""
 
     def __post_init__(self) -> None:
-        _require(self.episodes >= 1, "pretrain.episodes", f"must be >= 1, got {self.episodes}")
-        _require(self.epochs >= 1, "pretrain.epochs", f"must be >= 1, got {self.epochs}")
-        _require(self.batch_size >= 1, "pretrain.batch_size", f"must be >= 1, got {self.batch_size}")
-        _require(self.learning_rate > 0, "pretrain.learning_rate", f"must be positive, got {self.learning_rate}")
+        _require(self.episodes >= 1, "episodes", f"must be >= 1, got {self.episodes}")
+        _require(self.epochs >= 1, "epochs", f"must be >= 1, got {self.epochs}")
+        _require(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
+        _require(self.learning_rate > 0, "learning_rate", f"must be positive, got {self.learning_rate}")
         _require(self.learning_rate_end is None or 0 < self.learning_rate_end <= self.learning_rate,
-                 "pretrain.learning_rate_end", f"must be in (0, learning_rate], got {self.learning_rate_end}")
-        _require(self.value_coef >= 0, "pretrain.value_coef", f"must be >= 0, got {self.value_coef}")
-        _require(self.dagger_rounds >= 0, "pretrain.dagger_rounds", f"must be >= 0, got {self.dagger_rounds}")
-        _require(self.dagger_episodes >= 1, "pretrain.dagger_episodes", f"must be >= 1, got {self.dagger_episodes}")
-        _require(self.dagger_epochs >= 1, "pretrain.dagger_epochs", f"must be >= 1, got {self.dagger_epochs}")
-        _require(self.cloning_term_steps >= 0, "pretrain.cloning_term_steps",
-                 f"must be >= 0, got {self.cloning_term_steps}")
-        _require(self.cloning_term_batch >= 1, "pretrain.cloning_term_batch",
-                 f"must be >= 1, got {self.cloning_term_batch}")
-        _require(self.cloning_term_steps == 0 or self.teacher is not None, "pretrain.cloning_term_steps",
-                 "needs a teacher (pretrain.teacher) to clone")
-        _require(not self.cloning_term_relabel or self.cloning_term_steps > 0, "pretrain.cloning_term_relabel",
-                 "labels states for the cloning term, which is off (pretrain.cloning_term_steps 0)")
-        _require(self.fit_threads is None or self.fit_threads >= 1, "pretrain.fit_threads",
-                 f"must be >= 1 or null, got {self.fit_threads}")
-        _require(self.workers >= 1, "pretrain.workers", f"must be >= 1, got {self.workers}")
-        _require(self.action_weights is None or (len(self.action_weights) == 3 and all(
-            w > 0 for w in self.action_weights)), "pretrain.action_weights",
-                 f"must be three positive weights (speed up, keep, slow down) or null, got {self.action_weights}")
-        if self.teacher_params:
-            _require(self.teacher == "cam_trusting", "pretrain.teacher_params",
-                     f"only the cam_trusting teacher takes parameters, not {self.teacher!r}")
-            try:
-                params_from(self.teacher_params)
-            except ValueError as exc:
-                raise ConfigError(f"pretrain.teacher_params: {exc}") from None
+                 "learning_rate_end", f"must be in (0, learning_rate], got {self.learning_rate_end}")
+        _require(self.value_coef >= 0, "value_coef", f"must be >= 0, got {self.value_coef}")
+        _require(self.dagger_rounds >= 0, "dagger_rounds", f"must be >= 0, got {self.dagger_rounds}")
+        _require(self.dagger_episodes >= 1, "dagger_episodes", f"must be >= 1, got {self.dagger_episodes}")
+        _require(self.dagger_epochs >= 1, "dagger_epochs", f"must be >= 1, got {self.dagger_epochs}")
+        _require(self.tune_episodes >= 0, "tune_episodes", f"must be >= 0, got {self.tune_episodes}")
+        check_action_weights(self.action_weights, "action_weights")
+        try:
+            check_policy(self.teacher)
+        except ValueError as exc:
+            raise ConfigError(f"teacher: {exc}") from None
+        _require(self.teacher != "sumo_driver", "teacher", "sumo_driver drives itself: its actions cannot be labels")
+        refuse_unsupported("learner", self.learner, {
+            "algorithm": "the clone is a PPO actor-critic", "init": "a warm start starts from nothing",
+            "cloning": "the cloning loss belongs to the learner that fine-tunes the clone"}, "egos.warm_start")
+        refuse_unsupported("learner.ppo", self.learner.ppo, {
+            "critic_warmup_steps": "a warm start makes no PPO updates"}, "egos.warm_start")
+        refuse_unsupported("runtime", self.runtime, {
+            "update_threads": "a warm start makes no PPO updates (its fits use fit_threads)",
+            "ray_address": "a warm start's workers are local processes"}, "egos.warm_start")
 
 
 @dataclasses.dataclass
@@ -176,7 +163,7 @@ class Demonstrations:
 
 def episode_seeds(rng: np.random.Generator, episodes: int) -> list[int]:
     """The reset seeds of ``episodes`` episodes, drawn from ``rng`` in order."""
-    return [int(rng.integers(0, 2**31 - 1)) for _ in range(episodes)]
+    return [draw_training_seed(rng) for _ in range(episodes)]
 
 
 def collect_demonstrations(env, teacher, episodes: int, *, rng: np.random.Generator, gamma: float,
@@ -233,8 +220,8 @@ class EpisodeWorkers:
     # episodes per task: the bar moves often; the weights go with each task, small beside 10 episodes
     CHUNK_EPISODES = 10
 
-    def __init__(self, count: int, env_config, teacher: str, teacher_params: Mapping[str, Any], *, seed: int,
-                 policy, gamma: float, reward_scale: float) -> None:
+    def __init__(self, count: int, env_config, teacher: str, *, seed: int, policy, gamma: float,
+                 reward_scale: float) -> None:
         import multiprocessing
 
         self.gamma, self.reward_scale = gamma, reward_scale
@@ -247,7 +234,7 @@ class EpisodeWorkers:
             arguments["share_features_extractor"] = policy.share_features_extractor
         recipe = (type(policy), arguments)
         self.pool = multiprocessing.get_context("spawn").Pool(
-            count, initializer=_start_worker, initargs=(env_config, teacher, dict(teacher_params), seed, recipe))
+            count, initializer=_start_worker, initargs=(env_config, teacher, seed, recipe))
 
     def __enter__(self) -> "EpisodeWorkers":
         return self
@@ -274,7 +261,7 @@ class EpisodeWorkers:
 _WORKER: dict[str, Any] = {}  # one worker process's env, teacher and policy (set once by _start_worker)
 
 
-def _start_worker(env_config, teacher: str, teacher_params: dict, seed: int, recipe) -> None:
+def _start_worker(env_config, teacher: str, seed: int, recipe) -> None:
     import arena
     from egos.policies import make_policy
 
@@ -283,7 +270,7 @@ def _start_worker(env_config, teacher: str, teacher_params: dict, seed: int, rec
     policy_class, constructor_parameters = recipe
     policy = policy_class(**constructor_parameters)
     policy.set_training_mode(False)
-    _WORKER.update(env=env, teacher=make_policy(teacher, env, np.random.default_rng(seed), teacher_params or None),
+    _WORKER.update(env=env, teacher=make_policy(teacher, env, np.random.default_rng(seed)),
                    policy=policy)
 
 
@@ -297,20 +284,20 @@ def _drive_chunk(task) -> Demonstrations:
                           driver=driver)
 
 
-def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, gamma: float,
+def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, gamma: float,
                    reward_scale: float = 1.0) -> tuple[dict, Demonstrations]:
     """Clone ``teacher`` into the SB3 actor-critic ``policy`` on ``env`` per ``config``: teacher
     demonstrations, a fit, then ``dagger_rounds`` rounds of clone-driven, teacher-labelled episodes
     and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
     transitions, the teacher's outcomes, per DAgger round the clone's outcomes and its agreement
     with the teacher on the states it reached before the refit, and the last fit's losses and
-    agreement. With ``config.workers`` above 1 the workers build their own teacher from
-    ``config.teacher`` and ``config.teacher_params``, so ``teacher`` must be that one."""
+    agreement. With ``config.runtime.workers`` above 1 the workers build their own teacher from
+    ``config.teacher``, so ``teacher`` must be that one."""
     rng = np.random.default_rng([seed, 1])  # the episodes' seeds, drawn in order whoever drives them
     with contextlib.ExitStack() as stack:
-        if config.workers > 1:
+        if config.runtime.workers > 1:
             workers = stack.enter_context(EpisodeWorkers(
-                config.workers, env.config, config.teacher, config.teacher_params, seed=seed, policy=policy,
+                config.runtime.workers, env.config, config.teacher, seed=seed, policy=policy,
                 gamma=gamma, reward_scale=reward_scale))
 
             def collect(episodes, progress, dagger=False):
@@ -335,16 +322,16 @@ def fit_to_teacher(policy, env, teacher, config: PretrainConfig, *, seed: int, g
     return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}, demos
 
 
-def clone(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int,
+def clone(policy, demos: Demonstrations, config: WarmStartConfig, *, seed: int,
           epochs: int | None = None) -> dict[str, float]:
-    """Fit an SB3 actor-critic ``policy`` to ``demos`` (on ``config.fit_threads`` threads); returns
-    the last epoch's mean losses and the share of demonstrations on which the policy's most
-    probable action is the teacher's."""
-    with torch_threads(config.fit_threads):
+    """Fit an SB3 actor-critic ``policy`` to ``demos`` (on ``config.runtime.fit_threads`` threads);
+    returns the last epoch's mean losses and the share of demonstrations on which the policy's
+    most probable action is the teacher's."""
+    with torch_threads(config.runtime.fit_threads):
         return _fit(policy, demos, config, seed=seed, epochs=epochs)
 
 
-def _fit(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int, epochs: int | None) -> dict[str, float]:
+def _fit(policy, demos: Demonstrations, config: WarmStartConfig, *, seed: int, epochs: int | None) -> dict[str, float]:
     generator = th.Generator().manual_seed(seed)
     optimizer = th.optim.Adam(policy.parameters(), lr=config.learning_rate)
     obs = th.as_tensor(demos.observations)
@@ -384,82 +371,9 @@ def _fit(policy, demos: Demonstrations, config: PretrainConfig, *, seed: int, ep
     return stats
 
 
-class CloningTerm(BaseCallback):
-    """``PretrainConfig.cloning_term_steps``: before each PPO update (SB3 calls
-    ``on_rollout_end`` just before ``train``), ``steps`` optimizer steps of the policy's
-    cross-entropy against the teacher on random minibatches of ``demos``. It uses PPO's own
-    optimizer (so PPO's learning rate) and skips updates while the actor is frozen. With a
-    ``teacher`` (``cloning_term_relabel``) it first has the teacher label every observation of
-    the rollout just collected and adds them to the states it draws from."""
-
-    def __init__(self, demos: Demonstrations, steps: int, batch_size: int, *, seed: int, teacher=None,
-                 action_weights: tuple[float, ...] | None = None) -> None:
-        super().__init__()
-        self.weights = label_weights(action_weights)
-        self.observations = [th.as_tensor(demos.observations)]
-        self.actions = [th.as_tensor(demos.actions)]
-        self.steps, self.batch_size = steps, batch_size
-        self.generator = th.Generator().manual_seed(seed)
-        self.teacher = teacher
-
-    @property
-    def labelled(self) -> int:
-        """States the term draws from: the demonstrations plus every relabelled rollout state."""
-        return sum(len(a) for a in self.actions)
-
-    def _relabel_rollout(self) -> None:
-        # SharedPPO fills every buffer entry with a real transition, so all of them are states
-        # the learner reached; the teacher decides per observation, whichever ego it came from.
-        buffer = self.model.rollout_buffer
-        states = buffer.observations.reshape(-1, buffer.observations.shape[-1]).astype(np.float32)
-        labels = self.teacher.act(dict(enumerate(states)))
-        self.observations.append(th.as_tensor(states))
-        self.actions.append(th.as_tensor(np.array([labels[i] for i in range(len(states))], dtype=np.int64)))
-
-    def _on_rollout_end(self) -> None:
-        policy = self.model.policy
-        if self.teacher is not None:
-            self._relabel_rollout()
-            self.logger.record("train/cloning_states", self.labelled)
-        if not any(q.requires_grad for q in policy.action_net.parameters()):
-            return  # a critic warm-up holds the actor still
-        if len(self.actions) > 1:  # one tensor to draw from, built once per update
-            self.observations, self.actions = [th.cat(self.observations)], [th.cat(self.actions)]
-        observations, actions = self.observations[0], self.actions[0]
-        policy.set_training_mode(True)
-        losses = []
-        for _ in range(self.steps):
-            batch = th.randint(0, len(actions), (self.batch_size,), generator=self.generator)
-            log_prob = policy.get_distribution(observations[batch]).log_prob(actions[batch])
-            loss = weighted_cross_entropy(log_prob, actions[batch], self.weights)
-            policy.optimizer.zero_grad()
-            loss.backward()
-            policy.optimizer.step()
-            losses.append(loss.item())
-        policy.set_training_mode(False)
-        self.logger.record("train/cloning_loss", float(np.mean(losses)))
-
-    def _on_step(self) -> bool:
-        return True
-
-
 def greedy_driver(policy) -> SimpleNamespace:
     """An object whose ``act`` drives an SB3 ``policy`` greedily (a DAgger round's clone)."""
     return SimpleNamespace(act=functools.partial(greedy_actions, policy))
-
-
-def label_weights(action_weights: tuple[float, ...] | None) -> th.Tensor | None:
-    """``PretrainConfig.action_weights`` as a tensor indexed by action; None stays None (all 1)."""
-    return None if action_weights is None else th.tensor(action_weights, dtype=th.float32)
-
-
-def weighted_cross_entropy(log_prob: th.Tensor, actions: th.Tensor, weights: th.Tensor | None) -> th.Tensor:
-    """The cloning loss: minus the mean log-probability of the teacher's ``actions``, each
-    weighted by its action's weight (a weighted mean, so the loss keeps its scale)."""
-    if weights is None:
-        return -log_prob.mean()
-    w = weights[actions]
-    return -(w * log_prob).sum() / w.sum()
 
 
 def agreement(policy, demos: Demonstrations) -> float:

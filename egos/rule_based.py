@@ -108,6 +108,32 @@ class CamTrustingParams:
     follow_past_line: bool = False
 
 
+# Named variants of the CAM-trusting ego, the teachers of the learned egos (results/learned_egos.md
+# has how each was chosen and what it scores). A policy name ``cam_trusting@D`` is teacher D;
+# ``cam_trusting@D:margin_s=3`` changes one of its fields. The yardstick of the adversaries'
+# tables is plain ``cam_trusting`` (every field at its default).
+TEACHER_PRESETS: dict[str, dict[str, Any]] = {
+    # A: a wider margin and headway than the yardstick: a careful driver that yields to everyone
+    "A": {"margin_s": 3.0, "headway_s": 2.0},
+    # B: A that knows the net's right of way (NetGeometry.must_yield)
+    "B": {"margin_s": 3.0, "headway_s": 2.0, "right_of_way": True},
+    # C: B with three cautions: near-passing paths, cars that may speed up, a look ahead in the junction
+    "C": {"margin_s": 3.0, "headway_s": 2.0, "right_of_way": True, "near_path_m": 2.5, "other_accel_mps2": 2.0,
+          "junction_lookahead_s": 2.0},
+    # D: C at a 2 s margin with the five cautions that wait less without taking tighter gaps
+    "D": {"margin_s": 2.0, "headway_s": 2.0, "right_of_way": True, "near_path_m": 2.5, "other_accel_mps2": 2.0,
+          "junction_lookahead_s": 2.0, "occupant_movements": True, "occupant_clear_s": 0.5,
+          "yield_standing_mps": 0.05, "queue_leaders": True, "follow_past_line": True},
+}
+
+
+def preset_params(preset: str) -> dict[str, Any]:
+    """The :class:`CamTrustingParams` fields of teacher ``preset`` (a key of TEACHER_PRESETS)."""
+    if preset not in TEACHER_PRESETS:
+        raise ValueError(f"cam_trusting has no preset {preset!r} (known: {', '.join(TEACHER_PRESETS)})")
+    return dict(TEACHER_PRESETS[preset])
+
+
 def params_from(values: Mapping[str, Any]) -> CamTrustingParams:
     """:class:`CamTrustingParams` with ``values`` (field -> value) changed; an unknown name or a
     value of the wrong type is a ValueError that names the parameter."""

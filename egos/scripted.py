@@ -35,11 +35,3 @@ class SumoDriverEgo(KeepSpeedEgo):
 
     name = "sumo_driver"
 
-
-def make_scripted(name: str, rng: np.random.Generator):
-    """A scripted policy by name: "keep_speed" or "random"."""
-    if name == "keep_speed":
-        return KeepSpeedEgo()
-    if name == "random":
-        return RandomEgo(rng)
-    raise ValueError(f"policy: unknown scripted ego {name!r}; choose from ['keep_speed', 'random']")

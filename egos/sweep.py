@@ -19,6 +19,7 @@ from pathlib import Path
 
 from arena.config import _require, config_from_dict, config_to_dict
 from arena.records import read_records
+from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
 from egos.tables import write_tables
 from egos.train import TrainConfig, train
@@ -35,14 +36,19 @@ class SweepConfig:
     test_kinds: tuple[str, ...] = ("active_evident",)
     episodes: int = 200
     """Evaluation episodes per cell (the same seeds for every policy and cell)."""
-    eval_seed: int = 10_000
-    """First evaluation seed (kept apart from training seeds)."""
+    eval_split: str = "test"
+    """The seed split the cells are driven on (``arena.splits``): "test" for the reported table,
+    "tune" while choosing a recipe."""
     train: TrainConfig = TrainConfig()
+    """Every pi_i's training config (its env's sigma and adversary mix are the sweep's); a shared
+    warm start goes in ``train.learner.init``, so the policies share one clone."""
 
     def __post_init__(self) -> None:
         _require(bool(self.name) and "/" not in self.name, "name", "must be a non-empty folder name")
         _require(len(self.sigma_train) > 0, "sigma_train", "needs at least one value")
         _require(self.episodes > 0, "episodes", f"must be positive, got {self.episodes}")
+        _require(self.eval_split in EVALUATION_SPLITS, "eval_split",
+                 f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
 
 
 def _write_json(path: Path, data) -> None:
@@ -84,7 +90,7 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
         else:
             log(f"pi for sigma_train {sigma:g}: trained ({checkpoint.name}), skipped")
         policies.append(str(checkpoint))
-    seeds = [sweep.eval_seed + i for i in range(sweep.episodes)]
+    seeds = split_seeds(sweep.eval_split, sweep.episodes)
     for policy in policies:
         for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds)):
             key = f"{policy}|{kind}|{sigma:g}"

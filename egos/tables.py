@@ -2,7 +2,8 @@
 
 Rows are policies (with the sigma they trained at), columns the test cells (adversary kind and
 sigma_test). Three tables: E(pi) = mean DT, the collision rate and the near-miss rate, each
-entry a mean with its 95 % interval. :func:`write_tables` writes them as Markdown
+entry a mean with its 95 % interval (rates: Wilson, clustered by episode; mean DT: the
+cluster-robust normal interval; ``arena.stats``). :func:`write_tables` writes them as Markdown
 (``tables.md``) and as PNG heatmaps (``<metric>.png``).
 """
 from __future__ import annotations
@@ -14,11 +15,13 @@ import matplotlib.pyplot as plt  # headless, matplotlib picks Agg by itself; a n
 import numpy as np
 import pandas as pd
 
-from arena.records import mean_ci95
+from arena.stats import mean_interval, rate_interval
 
-METRICS = {"mean_dt": ("E(pi) = mean DT", lambda g: g["dt"]),
-           "collision_rate": ("collision rate", lambda g: g["outcome"] == "collision"),
-           "near_miss_rate": ("near-miss rate", lambda g: g["outcome"] == "near_miss")}
+METRICS = {"mean_dt": ("E(pi) = mean DT", lambda g: mean_interval(g["dt"].to_numpy(), g["seed"].to_numpy())),
+           "collision_rate": ("collision rate",
+                              lambda g: rate_interval((g["outcome"] == "collision").to_numpy(), g["seed"].to_numpy())),
+           "near_miss_rate": ("near-miss rate",
+                              lambda g: rate_interval((g["outcome"] == "near_miss").to_numpy(), g["seed"].to_numpy()))}
 
 
 def cell_of(records: pd.DataFrame) -> np.ndarray:
@@ -34,13 +37,14 @@ def _row(records: pd.DataFrame) -> pd.Series:
 
 
 def sigma_tables(records: pd.DataFrame) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
-    """Per metric: (means, 95 % half-widths), rows policies, columns "kind sigma_test"."""
+    """Per metric: (means, 95 % intervals as (low, high) pairs), rows policies, columns "kind sigma_test"."""
     frame = records.assign(row=_row(records), column=[f"{c} {s:g}" for c, s in zip(cell_of(records), records["sigma"])])
     out = {}
     for metric, (_, values) in METRICS.items():
         means, halves = {}, {}
         for (row, column), group in frame.groupby(["row", "column"], sort=True):
-            means[(row, column)], halves[(row, column)] = mean_ci95(values(group))
+            mean, low, high = values(group)
+            means[(row, column)], halves[(row, column)] = mean, (low, high)
         index = pd.MultiIndex.from_tuples(list(means))
         mean_table = pd.Series(means, index=index).unstack()
         half_table = pd.Series(halves, index=index).unstack()
@@ -67,11 +71,12 @@ def _column_order(columns) -> list[str]:
 def markdown(tables: dict) -> str:
     parts = []
     for metric, (means, halves) in tables.items():
-        parts.append(f"### {METRICS[metric][0]} (mean ± 95 % interval)\n")
+        parts.append(f"### {METRICS[metric][0]} (mean [95 % interval])\n")
         header = "| policy | " + " | ".join(means.columns) + " |"
         parts += [header, "|" + "---|" * (len(means.columns) + 1)]
         for row in means.index:
-            cells = [f"{means.loc[row, c]:.3f} ± {halves.loc[row, c]:.3f}" if not math.isnan(means.loc[row, c]) else "—"
+            cells = [f"{means.loc[row, c]:.3f} [{halves.loc[row, c][0]:.3f}, {halves.loc[row, c][1]:.3f}]"
+                     if not math.isnan(means.loc[row, c]) else "—"
                      for c in means.columns]
             parts.append(f"| {row} | " + " | ".join(cells) + " |")
         parts.append("")
@@ -80,7 +85,8 @@ def markdown(tables: dict) -> str:
 
 def draw_heatmap(ax, means: pd.DataFrame, title: str, halves: pd.DataFrame | None = None, *, cmap: str = "viridis",
                  vmin: float | None = None, vmax: float | None = None):
-    """A table as a heatmap on ``ax``, each cell labelled with its value (and ± its 95 % half-width)."""
+    """A table as a heatmap on ``ax``, each cell labelled with its value (and its 95 % interval,
+    ``halves`` holding (low, high) pairs)."""
     values = means.to_numpy(dtype=float)
     image = ax.imshow(values, cmap=cmap, aspect="auto", vmin=vmin, vmax=vmax)
     ax.set_xticks(range(len(means.columns)), means.columns, rotation=30, ha="right")
@@ -89,7 +95,7 @@ def draw_heatmap(ax, means: pd.DataFrame, title: str, halves: pd.DataFrame | Non
     low, high = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
     for (i, j), value in np.ndenumerate(values):
         if not math.isnan(value):
-            label = f"{value:.2f}" if halves is None else f"{value:.2f}\n±{halves.iloc[i, j]:.2f}"
+            label = f"{value:.2f}" if halves is None else f"{value:.2f}\n[{halves.iloc[i, j][0]:.2f}, {halves.iloc[i, j][1]:.2f}]"
             light = value < (low + high) / 2 if cmap == "viridis" else value > (low + high) / 2
             ax.text(j, i, label, ha="center", va="center", fontsize=8, color="white" if light else "black")
     ax.set_title(title)

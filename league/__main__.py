@@ -3,13 +3,14 @@
     python -m league train --config configs/league_small.json [--out runs] [--workers 2] [--ray-address ADDR]
     python -m league train --resume RUN_DIR
     python -m league pit --ego CKPT|scripted:NAME --attacker CKPT|scripted:NAME --episodes N [--sigma S]
-                         [--seed 0] [--results runs/pit/records]
+                         [--split test|tune] [--offset 0] [--results runs/pit/records]
     python -m league status RUN_DIR
 
 ``train`` runs a league (``league.run``) in a new run directory, or continues one after a kill
 from its last committed phase. ``pit`` drives one ego against one attacker and prints attack
-success, collision, near-miss and success rates and mean DT with 95 % intervals, appending the
-drives to a results store. ``status`` prints a run's players, ratings and payoff table.
+success, collision, near-miss and success rates and mean DT with 95 % intervals (clustered by
+episode, ``arena.stats``) on the seeds of one split (default test, ``arena.splits``), appending
+the drives to a results store. ``status`` prints a run's players, ratings and payoff table.
 """
 from __future__ import annotations
 
@@ -19,25 +20,33 @@ import time
 from pathlib import Path
 
 from arena.config import ConfigError, EnvConfig, config_from_dict
-from arena.records import mean_ci95, write_records
+from arena.records import interval_text, write_records
+from arena.splits import EVALUATION_SPLITS, split_seeds
+from arena.stats import mean_interval, rate_interval
 from egos.checkpoint import CheckpointError, read_meta
-from league.config import LEAGUE_OBSERVATION, LeagueConfig, load_league_config
+from league.config import LEAGUE_OBSERVATION, LeagueConfig, read_league_config
 from league.matches import LEAGUE_COLUMNS, check_spec, play_match
 from league.players import scripted_name
-from league.store import EXECUTION_KEYS, LeagueStore, StoreError
+from league.store import LeagueStore, StoreError
 from league.status import status_text
 
 
+def _with_runtime(data: dict, args) -> dict:
+    """The config data with the command line's runtime flags (how it runs, not what it computes)."""
+    flags = {"workers": args.workers, "ray_address": args.ray_address}
+    runtime = {**data.get("runtime", {}), **{k: v for k, v in flags.items() if v is not None}}
+    return {**data, "runtime": runtime} if runtime else data
+
+
 def _train(args) -> Path:
-    execution = {key: getattr(args, key) for key in EXECUTION_KEYS}  # how it runs, not what it computes
     if args.resume:
         run_dir = Path(args.resume)
         store = LeagueStore(run_dir)  # refuses a directory that is not a run
         stored = store.config()
         store.close()
-        config = config_from_dict(LeagueConfig, {**stored, **{k: v for k, v in execution.items() if v is not None}})
+        config = config_from_dict(LeagueConfig, _with_runtime(stored, args))
     else:
-        config = load_league_config(args.config, execution)
+        config = config_from_dict(LeagueConfig, _with_runtime(read_league_config(args.config), args))
         run_dir = Path(args.out) / f"league-{time.strftime('%Y%m%d-%H%M%S')}"
     from league.rollouts import open_pool
     from league.run import League
@@ -79,20 +88,21 @@ def _pit(args) -> Path:
     if not 0.0 <= sigma <= 1.0:
         raise ValueError(f"--sigma: the adversary share |M|/|N| must be in [0, 1], got {sigma}")
     base = _pit_env(args.ego, args.attacker)
-    seeds = [args.seed + i for i in range(args.episodes)]
+    seeds = split_seeds(args.split, args.episodes, args.offset)
     rows = play_match(args.ego, args.attacker, seeds, base_env=base, scripted_sigma=sigma,
                       run=f"pit-{time.strftime('%Y%m%d-%H%M%S')}")
     part = write_records(rows, args.results, extra_columns=LEAGUE_COLUMNS)
     scripted_kind = scripted_name(args.attacker) not in (None, "none")
     print(f"{args.ego} against {args.attacker}" + (f" at sigma {sigma:g}" if scripted_kind else "")
-          + f": {args.episodes} episodes, {len(rows)} drives (rates with 95 % intervals)")
+          + f": {args.episodes} episodes ({args.split} split, seeds {seeds[0]}-{seeds[-1]}), {len(rows)} drives "
+            "(95 % intervals clustered by episode)")
+    episodes = [r["seed"] for r in rows]
     for label, values in (("attack success", [r["attack_success"] for r in rows]),
                           ("collision", [r["outcome"] == "collision" for r in rows]),
                           ("near miss", [r["outcome"] == "near_miss" for r in rows]),
-                          ("success", [r["outcome"] == "success" for r in rows]),
-                          ("mean DT", [r["dt"] for r in rows])):
-        mean, ci = mean_ci95(values)
-        print(f"  {label:<15} {mean:.3f} ± {ci:.3f}")
+                          ("success", [r["outcome"] == "success" for r in rows])):
+        print(f"  {label:<15} {interval_text(*rate_interval(values, episodes))}")
+    print(f"  {'mean DT':<15} {interval_text(*mean_interval([r['dt'] for r in rows], episodes))}")
     print(f"records appended to {Path(args.results).resolve()} ({part.name})")
     return part
 
@@ -114,7 +124,9 @@ def main(argv: list[str] | None = None) -> None:
                      help="checkpoint folder or scripted:NAME (passive_non_evident, active_evident, none)")
     pit.add_argument("--episodes", type=int, default=50)
     pit.add_argument("--sigma", type=float, help="adversary share for a scripted attacker (default 0.3)")
-    pit.add_argument("--seed", type=int, default=0, help="first episode seed")
+    pit.add_argument("--split", default="test", choices=EVALUATION_SPLITS,
+                     help="seed split (arena.splits): tune for choosing, test (default) for reporting")
+    pit.add_argument("--offset", type=int, default=0, help="first seed's offset in the split")
     pit.add_argument("--results", default="runs/pit/records", help="results store the drives are appended to")
     status = commands.add_parser("status", help="players, ratings and payoff of a run")
     status.add_argument("run_dir")

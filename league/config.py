@@ -10,7 +10,8 @@ import json
 from pathlib import Path
 
 from arena.config import ConfigError, EnvConfig, ObservationConfig, _require, config_from_dict
-from egos.train import PPOConfig
+from arena.splits import EVALUATION_SPLITS
+from egos.learner import LearnerConfig, PPOConfig, RuntimeConfig, refuse_unsupported
 from league.matchmaking import MATCHMAKING
 
 # The CAM-trusting ego is a fixed member, and it needs these fields; every league ego gets them.
@@ -21,8 +22,12 @@ def _league_env() -> EnvConfig:
     return EnvConfig(observation=LEAGUE_OBSERVATION)
 
 
-def _small_ppo() -> PPOConfig:
-    return PPOConfig(n_steps=256, batch_size=128, n_epochs=4)
+def _small_learner() -> LearnerConfig:
+    return LearnerConfig(ppo=PPOConfig(n_steps=256, batch_size=128, n_epochs=4))
+
+
+def _league_runtime() -> RuntimeConfig:
+    return RuntimeConfig(workers=2)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,8 +44,9 @@ class LeagueConfig:
     """Agent steps per attacker training phase (T for the attacker)."""
     eval_episodes: int = 20
     """Episodes per evaluation match (the same seeds for every pair, so matches are paired)."""
-    eval_seed: int = 1_000_000
-    """First seed of the evaluation episodes."""
+    eval_split: str = "tune"
+    """The seed split of the evaluation matches (``arena.splits``). They steer matchmaking, so
+    they are tune seeds; a league's reported figures come from the test split (``league pit``)."""
     matchmaking: str = "pfsp"
     """How a learner draws each training episode's opponent: "pfsp" or "uniform" (league.matchmaking)."""
     fixed_share: float = 0.3
@@ -57,12 +63,13 @@ class LeagueConfig:
     """Fixed ego-side members (egos.policies names) for the attacker to train and be rated against."""
     env: EnvConfig = dataclasses.field(default_factory=_league_env)
     """The base env of every match (a learned attacker adds config.attackers.count = 1)."""
-    ego_ppo: PPOConfig = dataclasses.field(default_factory=_small_ppo)
-    attacker_ppo: PPOConfig = dataclasses.field(default_factory=_small_ppo)
-    workers: int = 2
-    """Ray actors for rollouts and evaluation (each one process owning one SUMO); 0: in-process."""
-    ray_address: str | None = None
-    """An existing Ray cluster to join; None starts a local Ray with this machine's cores."""
+    ego_learner: LearnerConfig = dataclasses.field(default_factory=_small_learner)
+    """The ego's learner (``egos.learner``, the same section as ``egos.train``'s): its ``init``
+    (e.g. a warm start's clone) is generation 0's start; later phases start from the newest snapshot."""
+    attacker_learner: LearnerConfig = dataclasses.field(default_factory=_small_learner)
+    runtime: RuntimeConfig = dataclasses.field(default_factory=_league_runtime)
+    """Speed only: ``workers`` Ray actors for rollouts and evaluation (each one process owning one
+    SUMO; 0: in-process), ``ray_address`` a cluster to join, ``update_threads`` for PPO's updates."""
 
     def __post_init__(self) -> None:
         _require(self.generations >= 1, "generations", f"must be >= 1, got {self.generations}")
@@ -73,7 +80,16 @@ class LeagueConfig:
         _require(0.0 <= self.fixed_share <= 1.0, "fixed_share", f"must be in [0, 1], got {self.fixed_share}")
         _require(0.0 < self.payoff_decay <= 1.0, "payoff_decay", f"must be in (0, 1], got {self.payoff_decay}")
         _require(0.0 < self.scripted_sigma <= 1.0, "scripted_sigma", f"must be in (0, 1], got {self.scripted_sigma}")
-        _require(self.workers >= 0, "workers", f"must be >= 0, got {self.workers}")
+        _require(self.eval_split in EVALUATION_SPLITS, "eval_split",
+                 f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
+        for role in ("ego", "attacker"):
+            refuse_unsupported(f"{role}_learner", getattr(self, f"{role}_learner"),
+                               {"algorithm": "its phases train with PPO"}, "the league")
+        refuse_unsupported("attacker_learner.cloning", self.attacker_learner.cloning,
+                           {"teacher": "the teachers are ego policies; an attacker clones only the demonstrations "
+                                       "of its init checkpoint"}, "the league")
+        refuse_unsupported("runtime", self.runtime, {"fit_threads": "it makes no warm-start fits (egos.warm_start)"},
+                           "the league")
         _require(self.env.attackers.count == 0, "env.attackers.count",
                  "must be 0: the league adds the learned attacker to the matches that need it")
         _require(self.env.sigma == 0.0, "env.sigma", "must be 0: scripted_sigma sets the share for scripted members")
@@ -82,15 +98,20 @@ class LeagueConfig:
                  f"the scripted egos {list(self.scripted_egos)} need {missing} too")
 
 
+def read_league_config(path: str | Path | None) -> dict:
+    """A league config file's data ({} for None), with clear errors for a missing or broken file."""
+    if path is None:
+        return {}
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config: {path} is not a file")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"config: {path} is not valid JSON ({exc})") from None
+
+
 def load_league_config(path: str | Path | None, overrides: dict | None = None) -> LeagueConfig:
-    data = {}
-    if path is not None:
-        path = Path(path)
-        if not path.is_file():
-            raise ConfigError(f"config: {path} is not a file")
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"config: {path} is not valid JSON ({exc})") from None
+    data = read_league_config(path)
     data.update({k: v for k, v in (overrides or {}).items() if v is not None})
     return config_from_dict(LeagueConfig, data)

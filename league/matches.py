@@ -26,7 +26,7 @@ import arena
 from arena import registry
 from arena.config import EnvConfig, config_to_dict
 from egos.checkpoint import CheckpointError, LearnedEgo
-from egos.policies import POLICIES, make_policy
+from egos.policies import check_policy, make_policy
 from egos.evaluate import run_drive_tests
 from league.players import scripted_name
 
@@ -48,8 +48,14 @@ def match_settings(base_env: EnvConfig, attacker_spec: str, scripted_sigma: floa
 def check_spec(spec: str, role: str, root: str | Path = ".") -> None:
     """A clear error for a spec that names no player of ``role``."""
     name = scripted_name(spec)
+    if name is not None and role == "ego":
+        try:
+            check_policy(name)  # a name, a variant or a preset such as cam_trusting@D
+        except ValueError as exc:
+            raise ValueError(f"ego: unknown scripted player {spec!r} ({exc})") from None
+        return
     if name is not None:
-        known = list(POLICIES) if role == "ego" else registry.adversary_kinds() + ["none"]
+        known = registry.adversary_kinds() + ["none"]
         if name not in known:
             raise ValueError(f"{role}: unknown scripted player {spec!r}; known: {[f'scripted:{k}' for k in known]}")
         return

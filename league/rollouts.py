@@ -17,7 +17,7 @@ unit or nothing. Evaluation chunks have fixed seeds, so a redone chunk gives the
 the lost one would have. A redone training fragment starts new episodes (its worker's episode
 seeds continue from a generator that knows how many times it was restarted).
 
-``workers`` in the league config sets the actor count; ``ray_address`` joins a running cluster,
+``runtime.workers`` in the league config sets the actor count; ``runtime.ray_address`` joins a running cluster,
 otherwise a local Ray starts with this machine's cores.
 """
 from __future__ import annotations
@@ -42,10 +42,10 @@ def _ray():
 
 
 def open_pool(config):
-    """A :class:`WorkerPool` for ``config.workers`` actors, or None for in-process (0 workers)."""
-    if config.workers == 0:
+    """A :class:`WorkerPool` for ``config.runtime.workers`` actors, or None for in-process (0 workers)."""
+    if config.runtime.workers == 0:
         return None
-    return WorkerPool(config.workers, address=config.ray_address)
+    return WorkerPool(config.runtime.workers, address=config.runtime.ray_address)
 
 
 class _Worker:
@@ -205,21 +205,14 @@ class WorkerPool:
             out[m].extend(rows)
         return out
 
-    def make_learner(self, role: str, opponents, view_args: dict, ppo_kwargs: dict, *, seed: int) -> "RayPPO":
-        return RayPPO(self, role, opponents, view_args, **{**ppo_kwargs, "seed": seed})
-
-
 class RayPPO(SharedPPO):
-    """SharedPPO whose rollouts come from the pool's actors (see the module docstring)."""
+    """SharedPPO whose rollouts come from the pool's actors (see the module docstring). Built by
+    ``egos.learner.make_learner`` (``learner_class=RayPPO`` with ``pool``, ``role``, ``opponents``
+    and ``view_args``); ``probe`` is a local RoleView only for the spaces (its SUMO never starts)."""
 
-    def __init__(self, pool: WorkerPool, role: str, opponents, view_args: dict, **ppo_kwargs) -> None:
-        from league.matches import RoleView
-
-        seed = int(ppo_kwargs.pop("seed"))
-        # a local view only for the spaces (its SUMO never starts)
-        probe = RoleView(role, opponents, seed=seed, **view_args)
-        super().__init__(probe, episode_seed=seed, n_slots=len(pool) * len(probe.possible_agents), seed=seed,
-                         **ppo_kwargs)
+    def __init__(self, probe, *, pool: WorkerPool, role: str, opponents, view_args: dict, **ppo_kwargs) -> None:
+        seed = int(ppo_kwargs["seed"])
+        super().__init__(probe, n_slots=len(pool) * len(probe.possible_agents), **ppo_kwargs)
         self.pool = pool
         self.setup = {"key": (role, seed, id(self)), "role": role, "opponents": opponents, "view_args": view_args,
                       "seed": seed, "policy_kwargs": dict(ppo_kwargs.get("policy_kwargs") or {}),

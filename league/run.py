@@ -6,9 +6,12 @@ Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phas
 1. draws the learner's opponents from the other role's players (snapshots and the fixed
    scripted members) with PFSP or uniform matchmaking on the payoff table
    (``league.matchmaking``); the opponent of each training episode is drawn from that mix;
-2. trains the learner for ``ego_steps`` / ``attacker_steps`` agent steps with shared-policy PPO
-   (``egos.marl.SharedPPO``), starting from the weights of its latest snapshot (the optimizer
-   state starts fresh each phase: checkpoints carry weights only);
+2. trains the learner for ``ego_steps`` / ``attacker_steps`` agent steps, built from its
+   ``ego_learner`` / ``attacker_learner`` section by ``egos.learner.make_learner`` (the factory
+   ``egos.train`` uses, so a section means the same learner in both), starting from the weights
+   of its latest snapshot, or in generation 0 from the section's ``init`` (e.g. a warm start's
+   clone); the optimizer state starts fresh each phase (checkpoints carry weights only), while
+   the critic warm-up and the cloning loss's schedule run on the learner's own clock across phases;
 3. saves the learner as an immutable snapshot ``<role>@g<g>`` (``checkpoints/``, safe format);
 4. evaluates the snapshot against every player of the other role on the same seeds
    (``eval_episodes`` each; phase 0 also plays the fixed members against each other once),
@@ -29,18 +32,21 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
+import arena
 from arena.config import config_to_dict
 from arena.records import write_records
-from egos.checkpoint import load_policy, save_checkpoint
-from egos.extractors import policy_kwargs
-from egos.marl import SharedPPO
+from arena.splits import split_seeds
+from egos.checkpoint import save_checkpoint
+from egos.learner import make_learner
+from egos.policies import make_policy
+from egos.threads import torch_threads
 from league import payoff as payoff_table
 from league.config import LeagueConfig
 from league.matches import LEAGUE_COLUMNS, Opponents, RoleView, play_match
+from league.rollouts import RayPPO
 from league.matchmaking import opponent_distribution
 from league.players import Player, fixed_members, snapshot
 from league.store import LeagueStore
@@ -72,14 +78,6 @@ class _Progress(BaseCallback):
     def _on_step(self) -> bool:
         self.bar.update(max(0, min(self.model.num_timesteps, self.bar.total) - self.bar.n))
         return True
-
-
-def _ppo_kwargs(ppo, seed: int, tensorboard: Path, layout: dict) -> dict:
-    return dict(n_steps=ppo.n_steps, batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, learning_rate=ppo.learning_rate,
-                gamma=ppo.gamma, gae_lambda=ppo.gae_lambda, ent_coef=ppo.ent_coef, clip_range=ppo.clip_range,
-                reward_scale=ppo.reward_scale,
-                policy_kwargs=policy_kwargs(ppo.net_arch, ppo.extractor, layout, ppo.extractor_hidden),
-                seed=seed, tensorboard_log=str(tensorboard), verbose=0)
 
 
 class League:
@@ -155,27 +153,29 @@ class League:
 
     def train(self, role: str, opponents: Opponents, steps: int, phase: int, snap: Player) -> None:
         c = self.config
-        ppo = c.ego_ppo if role == "ego" else c.attacker_ppo
+        learner = c.ego_learner if role == "ego" else c.attacker_learner
         seed = phase_seed(c.seed, phase)
         previous = self.latest_snapshot(role)
         view_args = dict(base_env=c.env, scripted_sigma=c.scripted_sigma, root=str(self.run_dir))
-        th.set_num_threads(1)  # small MLPs: one thread is faster (egos.train) and leaves cores to the actors
-        view = RoleView(role, opponents, seed=seed, **view_args)  # its SUMO starts only if it drives here
-        layout = view.layout
-        kwargs = _ppo_kwargs(ppo, seed, self.run_dir / "tensorboard", layout)
-        with tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
-            if self.pool is not None:
-                view.close()
-                model = self.pool.make_learner(role, opponents, view_args, kwargs, seed=seed)
-            else:
-                model = SharedPPO(view, episode_seed=seed, **kwargs)
+        teacher = None
+        if learner.cloning.weight > 0 and learner.cloning.teacher is not None:
+            teacher_env = arena.parallel_env(config=c.env)  # for the map and layout only: no SUMO starts
+            teacher = make_policy(learner.cloning.teacher, teacher_env, np.random.default_rng(seed))
+            teacher_env.close()
+        # small MLPs drive on one thread (egos.train), leaving cores to the actors; scoped
+        with torch_threads(1), tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
+            view = RoleView(role, opponents, seed=seed, **view_args)  # its SUMO starts only if it drives here
+            layout = view.layout
+            ray_args = {} if self.pool is None else dict(learner_class=RayPPO, pool=self.pool, role=role,
+                                                        opponents=opponents, view_args=view_args)
+            model = make_learner(learner, view, seed=seed, layout=layout, runtime=c.runtime,
+                                 tensorboard=self.run_dir / "tensorboard", role=role, teacher=teacher,
+                                 steps_before=snap.generation * steps,
+                                 weights_from=None if previous is None else self.run_dir / previous.spec, **ray_args)
             try:
-                if previous is not None:
-                    policy, _ = load_policy(self.run_dir / previous.spec)
-                    model.policy.load_state_dict(policy.state_dict())
                 model.learn(total_timesteps=steps, callback=_Progress(bar), tb_log_name=snap.name)
             finally:
-                model.parallel_env.close()
+                view.close()
         save_checkpoint(model.policy, self.run_dir / snap.spec, algorithm="ppo", observation_layout=layout,
                         config=json.loads(json.dumps(config_to_dict(c))),
                         extra={"role": role, "name": snap.name, "agent_steps": int(model.num_timesteps),
@@ -189,7 +189,7 @@ class League:
         if phase == 0:  # the fixed members' own matches, once, so the payoff table has them too
             pairs += [(e, a) for e in self.store.players("ego") if e.fixed for a in self.store.players("attacker")
                       if a.fixed]
-        seeds = [c.eval_seed + i for i in range(c.eval_episodes)]
+        seeds = split_seeds(c.eval_split, c.eval_episodes)
         jobs = [dict(ego_spec=e.spec, attacker_spec=a.spec, seeds=seeds, base_env=c.env, scripted_sigma=c.scripted_sigma,
                      root=str(self.run_dir), ego_name=e.name, attacker_name=a.name, run=f"phase{phase}")
                 for e, a in pairs]

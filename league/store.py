@@ -41,7 +41,7 @@ CREATE TABLE IF NOT EXISTS phases (
     agent_steps INTEGER NOT NULL, train_s REAL NOT NULL, evaluate_s REAL NOT NULL, committed_at REAL NOT NULL);
 CREATE TABLE IF NOT EXISTS matches (
     phase INTEGER NOT NULL, ego TEXT NOT NULL, attacker TEXT NOT NULL, drives INTEGER NOT NULL,
-    successes INTEGER NOT NULL, collisions INTEGER NOT NULL, near_misses INTEGER NOT NULL, mean_dt REAL NOT NULL,
+    successes INTEGER NOT NULL, collisions INTEGER NOT NULL, near_misses INTEGER NOT NULL, mean_dt REAL,
     PRIMARY KEY (phase, ego, attacker));
 CREATE TABLE IF NOT EXISTS payoff (
     ego TEXT NOT NULL, attacker TEXT NOT NULL, successes REAL NOT NULL, drives REAL NOT NULL,
@@ -52,7 +52,7 @@ CREATE TABLE IF NOT EXISTS rating_history (phase INTEGER NOT NULL, player TEXT N
 """
 
 
-EXECUTION_KEYS = ("workers", "ray_address")  # how a run executes, not what it computes
+EXECUTION_KEYS = ("runtime",)  # how a run executes, not what it computes
 
 
 def _identity(config: dict) -> dict:
@@ -150,7 +150,10 @@ class LeagueStore:
     def matches(self) -> list[dict]:
         cur = self.db.execute("SELECT * FROM matches ORDER BY phase, ego, attacker")
         names = [d[0] for d in cur.description]
-        return [dict(zip(names, row)) for row in cur.fetchall()]
+        rows = [dict(zip(names, row)) for row in cur.fetchall()]
+        for row in rows:  # a match without drives has no mean DT: NULL in the store, NaN here
+            row["mean_dt"] = math.nan if row["mean_dt"] is None else row["mean_dt"]
+        return rows
 
     # -- the commit ----------------------------------------------------------------------------------------
     def commit_phase(self, *, phase: int, generation: int, role: str, snapshot: Player, agent_steps: int,
@@ -176,7 +179,7 @@ class LeagueStore:
             for m in matches:
                 self.db.execute("INSERT INTO matches VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                                 (phase, m["ego"], m["attacker"], m["drives"], m["successes"], m["collisions"],
-                                 m["near_misses"], m["mean_dt"] if not math.isnan(m["mean_dt"]) else 0.0))
+                                 m["near_misses"], None if math.isnan(m["mean_dt"]) else m["mean_dt"]))  # NULL: no drives
             for (ego, attacker), (s, n) in table.items():
                 self.db.execute("INSERT OR REPLACE INTO payoff VALUES (?, ?, ?, ?)", (ego, attacker, s, n))
             for name, rating in ratings.items():

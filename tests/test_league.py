@@ -29,9 +29,9 @@ from league.run import League, phase_plan
 from league.store import LeagueStore, StoreError
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = {"generations": 2, "ego_steps": 256, "attacker_steps": 256, "eval_episodes": 3, "workers": 0,
-        "ego_ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
-        "attacker_ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}
+TINY = {"generations": 2, "ego_steps": 256, "attacker_steps": 256, "eval_episodes": 3, "runtime": {"workers": 0},
+        "ego_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}},
+        "attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}}
 
 
 # -- pure functions ------------------------------------------------------------------------------------------

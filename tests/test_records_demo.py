@@ -1,14 +1,13 @@
 """Per-episode records, the outcome table, the demo command, frames and GIFs."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd
 import pytest
 from PIL import Image
 
-from arena.records import mean_ci95, outcome_table, read_records, write_records
+from arena.records import outcome_table, read_records, write_records
 
 
 def test_records_append_and_read_back(tmp_path):
@@ -24,17 +23,12 @@ def test_read_records_of_an_empty_folder(tmp_path):
         read_records(tmp_path)
 
 
-def test_mean_and_interval_reference():
-    mean, half = mean_ci95([0.0, 1.0, 1.0, 0.0])
-    assert mean == 0.5
-    assert half == pytest.approx(1.96 * math.sqrt((4 * 0.25 / 3) / 4))
-
-
 def test_outcome_table_on_synthetic_records():
     records = pd.DataFrame({"policy": ["p"] * 4, "outcome": ["success", "collision", "near_miss", "success"],
-                            "dt": [1.0, 0.0, 0.5, 1.0]})
+                            "dt": [1.0, 0.0, 0.5, 1.0], "seed": [0, 0, 1, 1], "split": ["test"] * 4})
     row = outcome_table(records).iloc[0]
-    assert row["drives"] == 4
+    assert row["drives"] == 4 and row["episodes"] == 2 and row["split"] == "test"
+    assert row["success_low"] < 0.5 < row["success_high"] and row["timeout_low"] == 0.0 < row["timeout_high"]
     assert row["success_rate"] == 0.5 and row["collision_rate"] == 0.25 and row["timeout_rate"] == 0.0
     assert row["mean_dt"] == pytest.approx(0.625)
 

@@ -8,9 +8,11 @@ import time
 
 import pytest
 
-from arena.config import EnvConfig
+from arena.config import EnvConfig, config_from_dict
+from egos.learner import LearnerConfig, make_learner
 from league.config import LEAGUE_OBSERVATION, load_league_config
-from league.matches import Opponents, play_match
+from league.matches import Opponents, RoleView, play_match
+from league.rollouts import RayPPO
 from league.run import League
 from league.store import LeagueStore
 from tests.test_league import TINY
@@ -57,8 +59,10 @@ def test_a_killed_evaluation_actor_is_restarted_and_its_chunk_redone_whole(pool)
 def test_a_killed_training_actor_drops_its_fragment_and_training_goes_on(pool):
     opponents = Opponents(("scripted:active_evident",), (1.0,))
     view_args = dict(base_env=EnvConfig(observation=LEAGUE_OBSERVATION), scripted_sigma=0.3, root=".")
-    model = pool.make_learner("ego", opponents, view_args, dict(n_steps=256, batch_size=128, n_epochs=1, verbose=0),
-                              seed=3)
+    probe = RoleView("ego", opponents, seed=3, **view_args)  # for the spaces: its SUMO never starts
+    model = make_learner(config_from_dict(LearnerConfig, {"ppo": {"n_steps": 256, "batch_size": 128, "n_epochs": 1}}),
+                         probe, seed=3, layout=probe.layout, learner_class=RayPPO, pool=pool, role="ego",
+                         opponents=opponents, view_args=view_args)
     model.learn(total_timesteps=1)  # warm: the actors build their views
     restarts = sum(pool.restarts)
     killer = _kill_later(pool.pids()[1], 0.3)
@@ -72,7 +76,7 @@ def test_a_killed_training_actor_drops_its_fragment_and_training_goes_on(pool):
 
 
 def test_a_two_generation_league_on_ray(pool, tmp_path):
-    league = League(tmp_path / "run", load_league_config(None, {**TINY, "workers": 2}), pool=pool)
+    league = League(tmp_path / "run", load_league_config(None, {**TINY, "runtime": {"workers": 2}}), pool=pool)
     league.run()
     league.close()
     store = LeagueStore(tmp_path / "run")

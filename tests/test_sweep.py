@@ -12,7 +12,7 @@ def tiny_sweep():
     return config_from_dict(SweepConfig, {
         "name": "tiny", "sigma_train": [0.0, 0.3], "train_kinds": ["active_evident"],
         "sigma_test": [0.0, 0.3], "test_kinds": ["active_evident"], "episodes": 2,
-        "train": {"budget": 128, "checkpoint_every": 128, "ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1}}})
+        "train": {"budget": 128, "checkpoint_every": 128, "learner": {"ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1}}}})
 
 
 def test_sweep_fills_the_table_and_resumes_without_redoing_work(tmp_path):

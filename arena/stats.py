@@ -1,0 +1,104 @@
+"""Intervals for drive-test figures that hold when drives are not independent.
+
+The egos of one episode share its traffic (and may crash into each other), so the drives of an
+episode are a cluster, not independent draws. Every interval here clusters by episode:
+
+* :func:`rate_interval`: a rate's 95 % Wilson score interval, with the number of drives replaced
+  by the effective sample size n / deff, where deff is the design effect of the cluster-robust
+  variance against the binomial one (Korn & Graubard 1998; deff is kept at >= 1, so clustering
+  only ever widens the interval). Wilson never gives +-0 at a rate of 0 or 1: 0 of 400 drives has
+  the upper bound 1.96^2 / (400 + 1.96^2) = 0.0095.
+* :func:`mean_interval`: a mean (e.g. mean DT) with the cluster-robust normal interval.
+* :func:`paired_difference`: two policies on the same drives (same seed, same ego), the
+  difference of their rates with a cluster-robust interval over the shared episodes, and
+  McNemar's exact test on the discordant drives (:func:`mcnemar_exact`).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+Z95 = 1.959963984540054
+
+
+def _clusters(values: Sequence[float], clusters: Sequence | None) -> tuple[np.ndarray, np.ndarray]:
+    """Per cluster: the sum of the values and the count (each value its own cluster if None)."""
+    values = np.asarray(values, dtype=float)
+    if clusters is None:
+        return values, np.ones_like(values)
+    keys, index = np.unique(np.asarray(clusters, dtype=object).astype(str), return_inverse=True)
+    return np.bincount(index, weights=values, minlength=len(keys)), np.bincount(index, minlength=len(keys)).astype(float)
+
+
+def cluster_variance_of_mean(values: Sequence[float], clusters: Sequence | None = None) -> float:
+    """The cluster-robust (sandwich) variance of the mean of ``values``, clustered by ``clusters``,
+    with the small-sample factor C / (C - 1) for C clusters; NaN with fewer than two clusters."""
+    sums, counts = _clusters(values, clusters)
+    c, n = len(sums), counts.sum()
+    if c < 2:
+        return math.nan
+    mean = sums.sum() / n
+    return float(c / (c - 1) * np.sum((sums - mean * counts) ** 2) / n**2)
+
+
+def wilson_interval(successes: float, n: float, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial rate (``n`` may be an effective, fractional count)."""
+    if n <= 0:
+        return math.nan, math.nan
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def rate_interval(hits: Sequence[bool], clusters: Sequence | None = None) -> tuple[float, float, float]:
+    """(rate, low, high): the rate of ``hits`` and its 95 % Wilson interval at the effective
+    sample size of the clustering (see the module docstring)."""
+    hits = np.asarray(hits, dtype=float)
+    n = len(hits)
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    p = float(hits.mean())
+    deff = 1.0
+    if 0.0 < p < 1.0 and clusters is not None:
+        clustered = cluster_variance_of_mean(hits, clusters)
+        if not math.isnan(clustered):
+            deff = max(1.0, clustered / (p * (1 - p) / n))
+    low, high = wilson_interval(p * n / deff, n / deff)
+    return p, low, high
+
+
+def mean_interval(values: Sequence[float], clusters: Sequence | None = None) -> tuple[float, float, float]:
+    """(mean, low, high) with the cluster-robust normal 95 % interval (NaN bounds for one cluster)."""
+    values = np.asarray(values, dtype=float)
+    if len(values) == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(values.mean())
+    half = Z95 * math.sqrt(cluster_variance_of_mean(values, clusters))
+    return mean, mean - half, mean + half
+
+
+def mcnemar_exact(only_a: int, only_b: int) -> float:
+    """McNemar's exact two-sided p-value: ``only_a`` drives where only A had the outcome, ``only_b``
+    where only B had it; under no difference each discordant drive is a fair coin."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    k = min(only_a, only_b)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
+    return min(1.0, 2 * tail)
+
+
+def paired_difference(a: Sequence[bool], b: Sequence[bool], clusters: Sequence | None = None) -> dict:
+    """Rates of A and B on the same drives (element i of both is one drive) and their difference
+    A - B with a cluster-robust 95 % interval; McNemar's exact p on the discordant drives."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired_difference: {len(a)} drives of A against {len(b)} of B; pair them first")
+    diff, low, high = mean_interval(a - b, clusters)
+    only_a, only_b = int(np.sum((a == 1) & (b == 0))), int(np.sum((a == 0) & (b == 1)))
+    return {"drives": len(a), "rate_a": float(a.mean()) if len(a) else math.nan,
+            "rate_b": float(b.mean()) if len(b) else math.nan, "difference": diff, "low": low, "high": high,
+            "only_a": only_a, "only_b": only_b, "mcnemar_p": mcnemar_exact(only_a, only_b)}

@@ -1,0 +1,117 @@
+"""Make a warm start once, as a checkpoint that every learner can start from (``learner.init``).
+
+    python -m egos.warm_start --config configs/warm_start.json [--seed 0] [--out runs | --run-dir DIR]
+
+Clones the config's teacher (``WarmStartConfig``: teacher episodes, DAgger rounds, the fits;
+``egos.pretrain``) into the actor-critic that ``learner.ppo`` describes, drives the teacher and
+the clone greedily on ``tune_episodes`` episodes of the tune split, and writes
+``OUT/warm-start-<time>-seed<n>/``:
+
+* ``checkpoint/``: the clone in the safe checkpoint format (``egos.checkpoint``), its
+  ``meta.json`` carrying ``warm_start`` (teacher, episodes, transitions, agreement, the
+  teacher's training outcomes, each DAgger round, and teacher and clone outcomes on the tune
+  seeds) and, with ``store_demonstrations``, ``demonstrations.npz`` (every labelled state, plain
+  arrays, hash-checked) for a learner's cloning loss;
+* ``config.json`` (the resolved config) and ``summary.json`` (the same figures).
+
+A sweep's policies or a league's seeds then share one clone instead of cloning again each.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+import arena
+from arena.config import config_from_dict, config_to_dict
+from arena.splits import split_seeds
+from egos.checkpoint import save_checkpoint
+from egos.evaluate import run_drive_tests
+from egos.learner import make_learner, save_demonstrations
+from egos.policies import make_policy
+from egos.pretrain import WarmStartConfig, fit_to_teacher, greedy_driver
+from egos.threads import torch_threads
+
+
+def load_warm_start_config(path: str | Path | None, overrides: dict | None = None) -> WarmStartConfig:
+    data = json.loads(Path(path).read_text()) if path else {}
+    data.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    return config_from_dict(WarmStartConfig, data)
+
+
+def tune_outcomes(env, driver, seeds: list[int]) -> dict:
+    """Outcome rates of ``driver`` (greedy) on ``seeds`` of the tune split."""
+    rows = run_drive_tests(env, driver, seeds, run="warm-start-tune")
+    outcomes = [r["outcome"] for r in rows]
+    return {"drives": len(rows), "split": "tune", "seeds": [seeds[0], seeds[-1]],
+            **{f"{o}_rate": outcomes.count(o) / len(rows) for o in ("collision", "near_miss", "success", "timeout")},
+            "mean_dt": float(np.mean([r["dt"] for r in rows]))}
+
+
+def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
+    """Run the warm start of ``config``; returns the clone's checkpoint folder."""
+    run_dir = Path(run_dir) if run_dir is not None else \
+        Path(out) / f"warm-start-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    resolved = config_to_dict(config)
+    (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
+    started = time.time()
+    env = arena.parallel_env(config=config.env)
+    # driving on one thread (a forward pass for two egos is tiny); the fits take runtime.fit_threads
+    with torch_threads(1):
+        try:
+            layout = env.layout.describe()
+            model = make_learner(config.learner, env, seed=config.seed, layout=layout)
+            policy = model.policy
+            teacher = make_policy(config.teacher, env, np.random.default_rng(config.seed))
+            stats, demos = fit_to_teacher(policy, env, teacher, config, seed=config.seed, gamma=config.learner.gamma,
+                                          reward_scale=config.learner.ppo.reward_scale)
+            fitted_s = time.time() - started
+            tune = {}
+            if config.tune_episodes:
+                seeds = split_seeds("tune", config.tune_episodes)
+                teacher.name = config.teacher
+                tune = {"teacher": tune_outcomes(env, teacher, seeds),
+                        "clone": tune_outcomes(env, SimpleNamespace(name="clone", act=greedy_driver(policy).act), seeds)}
+        finally:
+            env.close()
+    summary = {"teacher": config.teacher, "episodes": config.episodes, **stats, "tune": tune,
+               "fit_s": round(fitted_s, 1), "wall_s": round(time.time() - started, 1)}
+
+    def attach(folder: Path) -> dict:
+        if not config.store_demonstrations:
+            return {}
+        return {"demonstrations": save_demonstrations(folder, demos.observations, demos.actions)}
+
+    checkpoint = save_checkpoint(policy, run_dir / "checkpoint", algorithm="ppo", observation_layout=layout,
+                                 config=resolved, attach=attach,
+                                 extra={"role": "ego", "name": f"{run_dir.name}/clone", "agent_steps": 0,
+                                        "wall_s": summary["wall_s"], "warm_start": summary})
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    clone = tune.get("clone")
+    print(f"warm start from {config.teacher}: {stats['transitions']} transitions, agreement {stats['agreement']:.3f}"
+          f" ({summary['wall_s']} s)")
+    if clone:
+        print(f"on {clone['drives']} tune drives: teacher success {tune['teacher']['success_rate']:.3f}, "
+              f"clone success {clone['success_rate']:.3f}, clone collisions {clone['collision_rate']:.3f}")
+    print(f"clone checkpoint: {checkpoint.resolve()}  (learner.init)")
+    return checkpoint
+
+
+def main(argv: list[str] | None = None) -> Path:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", help="JSON file of WarmStartConfig fields")
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--out", default="runs", help="parent of a new warm-start-<time>-seed<n> folder")
+    parser.add_argument("--run-dir", help="this folder instead (configs/fine_tune.json starts from "
+                                          "runs/warm-start-teacher-d/checkpoint)")
+    args = parser.parse_args(argv)
+    return make_warm_start(load_warm_start_config(args.config, {"seed": args.seed}), args.out, run_dir=args.run_dir)
+
+
+if __name__ == "__main__":
+    main()
