@@ -207,11 +207,12 @@ class WorkerPool:
 
 class RayPPO(SharedPPO):
     """SharedPPO whose rollouts come from the pool's actors (see the module docstring). Built by
-    ``egos.learner.make_learner`` (``learner_class=RayPPO`` with ``pool``, ``role``, ``opponents``
-    and ``view_args``); ``probe`` is a local RoleView only for the spaces (its SUMO never starts)."""
+    ``egos.learner.make_learner`` (``learner_class=RayPPO`` with ``pool``, ``opponents`` and
+    ``view_args``); ``probe`` is a local RoleView of the learner's role, only for the spaces (its
+    SUMO never starts)."""
 
-    def __init__(self, probe, *, pool: WorkerPool, role: str, opponents, view_args: dict, **ppo_kwargs) -> None:
-        seed = int(ppo_kwargs["seed"])
+    def __init__(self, probe, *, pool: WorkerPool, opponents, view_args: dict, **ppo_kwargs) -> None:
+        seed, role = int(ppo_kwargs["seed"]), probe.role
         super().__init__(probe, n_slots=len(pool) * len(probe.possible_agents), **ppo_kwargs)
         self.pool = pool
         self.setup = {"key": (role, seed, id(self)), "role": role, "opponents": opponents, "view_args": view_args,

@@ -166,8 +166,8 @@ class League:
         with torch_threads(1), tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
             view = RoleView(role, opponents, seed=seed, **view_args)  # its SUMO starts only if it drives here
             layout = view.layout
-            ray_args = {} if self.pool is None else dict(learner_class=RayPPO, pool=self.pool, role=role,
-                                                        opponents=opponents, view_args=view_args)
+            ray_args = {} if self.pool is None else dict(learner_class=RayPPO, pool=self.pool, opponents=opponents,
+                                                        view_args=view_args)
             model = make_learner(learner, view, seed=seed, layout=layout, runtime=c.runtime,
                                  tensorboard=self.run_dir / "tensorboard", role=role, teacher=teacher,
                                  steps_before=snap.generation * steps,

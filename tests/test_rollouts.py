@@ -61,7 +61,7 @@ def test_a_killed_training_actor_drops_its_fragment_and_training_goes_on(pool):
     view_args = dict(base_env=EnvConfig(observation=LEAGUE_OBSERVATION), scripted_sigma=0.3, root=".")
     probe = RoleView("ego", opponents, seed=3, **view_args)  # for the spaces: its SUMO never starts
     model = make_learner(config_from_dict(LearnerConfig, {"ppo": {"n_steps": 256, "batch_size": 128, "n_epochs": 1}}),
-                         probe, seed=3, layout=probe.layout, learner_class=RayPPO, pool=pool, role="ego",
+                         probe, seed=3, layout=probe.layout, learner_class=RayPPO, pool=pool,
                          opponents=opponents, view_args=view_args)
     model.learn(total_timesteps=1)  # warm: the actors build their views
     restarts = sum(pool.restarts)
