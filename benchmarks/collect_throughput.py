@@ -1,5 +1,5 @@
 """Warm-start driving: the teacher's and the clone's episodes in this process against
-``pretrain.workers`` processes, in the same run, on the same seeds.
+``runtime.workers`` processes of a warm start, in the same run, on the same seeds.
 
     python benchmarks/collect_throughput.py [--config configs/ppo_bc_teacher_d_30min.json]
                                             [--episodes 100] [--workers 2] [--json]
@@ -8,7 +8,7 @@ The warm start (``egos.pretrain``) drives 1,000 teacher episodes and, per DAgger
 clone-driven ones; on this 2-core machine that was about 40 % of run R14's warm start, the fits
 the rest. This drives ``--episodes`` teacher episodes of the config's env, then as many with the
 config's (untrained) policy driving greedily as DAgger does, once in this process (the
-baseline, ``pretrain.workers`` 1) and once in ``--workers`` spawned processes
+baseline, ``runtime.workers`` 0) and once in ``--workers`` spawned processes
 (``egos.pretrain.EpisodeWorkers``, their start-up included), checks that both give the same
 demonstrations bit for bit, and prints episodes per second and the ratio to the baseline.
 ``--json`` prints one JSON object.
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import tempfile
 import time
 from pathlib import Path
 
@@ -25,8 +24,10 @@ import numpy as np
 import torch as th
 
 import arena
+from egos.learner import make_learner
+from egos.policies import make_policy
 from egos.pretrain import EpisodeWorkers, drive_episodes, episode_seeds, greedy_driver
-from egos.train import load_config, make_model, make_teacher
+from egos.warm_start import load_warm_start_config
 
 
 def same(a, b) -> bool:
@@ -36,26 +37,25 @@ def same(a, b) -> bool:
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--config", default=str(Path(__file__).parent.parent / "configs" / "ppo_bc_teacher_d_30min.json"))
+    parser.add_argument("--config", default=str(Path(__file__).parent.parent / "configs" / "warm_start.json"))
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    config = load_config(args.config, {})
-    p, gamma, scale = config.pretrain, config.ppo.gamma, config.ppo.reward_scale
+    config = load_warm_start_config(args.config)
+    gamma, scale = config.learner.gamma, config.learner.ppo.reward_scale
     seeds = episode_seeds(np.random.default_rng(0), args.episodes)
-    th.set_num_threads(1)  # as egos.train drives (and each worker): the same floats, the same greedy actions
+    th.set_num_threads(1)  # as the warm start drives (and each worker): the same floats, the same greedy actions
     env = arena.parallel_env(config=config.env)
     try:
-        with tempfile.TemporaryDirectory() as tensorboard:
-            policy = make_model(config, env, Path(tensorboard)).policy
-        teacher, clone = make_teacher(config, env), greedy_driver(policy)
+        policy = make_learner(config.learner, env, seed=config.seed, layout=env.layout.describe()).policy
+        teacher, clone = make_policy(config.teacher, env, np.random.default_rng(config.seed)), greedy_driver(policy)
         start = time.perf_counter()
         here = [drive_episodes(env, teacher, seeds, gamma=gamma, reward_scale=scale),
                 drive_episodes(env, teacher, seeds, gamma=gamma, reward_scale=scale, driver=clone)]
         here_s = time.perf_counter() - start
         start = time.perf_counter()
-        with EpisodeWorkers(args.workers, env.config, p.teacher, p.teacher_params, seed=config.seed, policy=policy,
+        with EpisodeWorkers(args.workers, env.config, config.teacher, seed=config.seed, policy=policy,
                             gamma=gamma, reward_scale=scale) as workers:
             there = [workers.drive(seeds), workers.drive(seeds, driver=policy)]
         there_s = time.perf_counter() - start

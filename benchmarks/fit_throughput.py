@@ -22,16 +22,18 @@ import argparse
 import dataclasses
 import json
 import os
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 import arena
-from egos.pretrain import PretrainConfig, clone, collect_demonstrations
+from egos.learner import RuntimeConfig, make_learner
+from egos.policies import make_policy
+from egos.pretrain import WarmStartConfig, clone, collect_demonstrations
 from egos.threads import torch_threads
-from egos.train import load_config, make_model, make_teacher
+from egos.train import load_config
+from egos.warm_start import load_warm_start_config
 
 
 def samples_per_second(policy, demos, pretrain, epochs: int) -> float:
@@ -52,40 +54,45 @@ def update_steps_per_second(model, threads: int) -> float:
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--config", default=str(Path(__file__).parent.parent / "configs" / "ppo_bc_teacher_d.json"))
+    configs = Path(__file__).parent.parent / "configs"
+    parser.add_argument("--config", default=str(configs / "warm_start.json"), help="the warm start whose fits are timed")
+    parser.add_argument("--fine-tune", default=str(configs / "fine_tune.json"), help="the learner whose update is timed")
     parser.add_argument("--episodes", type=int, default=150)
     parser.add_argument("--epochs", type=int, default=2)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    config = load_config(args.config, {})
+    config = load_warm_start_config(args.config)
+    fine_tune = load_config(args.fine_tune, {"learner.init": None, "learner.cloning": {}})  # the update alone
+    ppo = fine_tune.learner.ppo
     env = arena.parallel_env(config=config.env)
     try:
-        with tempfile.TemporaryDirectory() as tensorboard:
-            model = make_model(config, env, Path(tensorboard))
-        demos = collect_demonstrations(env, make_teacher(config, env), args.episodes, rng=np.random.default_rng(0),
-                                       gamma=config.ppo.gamma, reward_scale=config.ppo.reward_scale)
+        model = make_learner(fine_tune.learner, env, seed=0, layout=env.layout.describe())
+        teacher = make_policy(config.teacher, env, np.random.default_rng(0))
+        demos = collect_demonstrations(env, teacher, args.episodes, rng=np.random.default_rng(0),
+                                       gamma=config.learner.gamma, reward_scale=config.learner.ppo.reward_scale)
         # one rollout in the buffer, as learn() would collect it, to time the update on
         model.update_threads = None  # the update is timed with explicit thread counts below
-        model._setup_learn(total_timesteps=config.ppo.n_steps * len(env.possible_agents), callback=None)
-        model.collect_rollouts(model.env, model._init_callback(None), model.rollout_buffer, config.ppo.n_steps)
+        model._setup_learn(total_timesteps=ppo.n_steps * len(env.possible_agents), callback=None)
+        model.collect_rollouts(model.env, model._init_callback(None), model.rollout_buffer, ppo.n_steps)
     finally:
         env.close()
     cores = os.cpu_count() or 1
-    value_coef = config.pretrain.value_coef or PretrainConfig.value_coef  # the baseline fits the critic too
+    value_coef = config.value_coef or WarmStartConfig.value_coef  # the baseline fits the critic too
     ways = {"1 thread, actor and critic (baseline)": (1, value_coef),
             f"{cores} threads, actor and critic": (cores, value_coef),
             f"{cores} threads, actor alone": (cores, 0.0)}
     best = dict.fromkeys(ways, 0.0)
     for _ in range(3):
         for way, (threads, coef) in ways.items():
-            pretrain = dataclasses.replace(config.pretrain, fit_threads=threads, value_coef=coef, learning_rate_end=None)
+            pretrain = dataclasses.replace(config, runtime=RuntimeConfig(fit_threads=threads), value_coef=coef,
+                                           learning_rate_end=None)
             best[way] = max(best[way], samples_per_second(model.policy, demos, pretrain, args.epochs))
     baseline = best[next(iter(ways))]
     update = {1: 0.0, cores: 0.0}
     for _ in range(3):
         for threads in update:
             update[threads] = max(update[threads], update_steps_per_second(model, threads))
-    result = {"config": args.config, "samples": len(demos.actions), "batch_size": config.pretrain.batch_size,
+    result = {"config": args.config, "samples": len(demos.actions), "batch_size": config.batch_size,
               "samples_per_s": {way: round(v) for way, v in best.items()},
               "ratio": {way: round(v / baseline, 2) for way, v in best.items()},
               "update_steps_per_s": {f"{t} threads": round(v) for t, v in update.items()},
@@ -96,7 +103,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"{result['samples']} demonstration samples, batch {result['batch_size']}, best of 3 rounds:")
         for way in ways:
             print(f"  {way:<40} {result['samples_per_s'][way]:>7} samples/s   ratio {result['ratio'][way]:.2f}")
-        print(f"PPO update ({config.ppo.n_epochs} epochs, batch {config.ppo.batch_size}), agent steps of rollout per "
+        print(f"PPO update ({ppo.n_epochs} epochs, batch {ppo.batch_size}), agent steps of rollout per "
               f"second of update: 1 thread (baseline) {result['update_steps_per_s']['1 threads']}, {cores} threads "
               f"{result['update_steps_per_s'][f'{cores} threads']}, ratio {result['update_ratio']:.2f}")
     return result

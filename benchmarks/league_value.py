@@ -17,17 +17,19 @@ import json
 from pathlib import Path
 
 from arena.config import EnvConfig, config_from_dict
-from arena.records import mean_ci95
-from egos.train import PPOConfig, TrainConfig, train
+from arena.records import interval_text
+from arena.splits import split_seeds
+from arena.stats import mean_interval, rate_interval
+from egos.learner import LearnerConfig
+from egos.train import TrainConfig, train
 from league.matches import play_match
 from league.store import LeagueStore
 
 
 def train_baseline(run_dir: Path, config: dict, ego_steps: int) -> Path:
-    train_config = TrainConfig(algorithm="ppo", seed=int(config["seed"]), budget=ego_steps,
-                               checkpoint_every=max(ego_steps, 1),
+    train_config = TrainConfig(seed=int(config["seed"]), budget=ego_steps, checkpoint_every=max(ego_steps, 1),
                                env=config_from_dict(EnvConfig, config["env"]),
-                               ppo=config_from_dict(PPOConfig, config["ego_ppo"]))
+                               learner=config_from_dict(LearnerConfig, config["ego_learner"]))
     out = train(train_config, run_dir=run_dir / "baseline_ego")
     latest = json.loads((out / "checkpoints" / "latest.json").read_text())["checkpoint"]
     return out / "checkpoints" / latest
@@ -38,7 +40,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--run", required=True, help="a league run directory")
     parser.add_argument("--baseline", help="an ego checkpoint trained without adversaries (default: train one)")
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--seed", type=int, default=2_000_000, help="first seed (not the league's evaluation seeds)")
+    parser.add_argument("--offset", type=int, default=0, help="first seed's offset in the test split")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     run_dir = Path(args.run)
@@ -55,25 +57,27 @@ def main(argv=None) -> dict:
                  "scripted:active_evident": "scripted:active_evident",
                  "scripted:passive_non_evident": "scripted:passive_non_evident", "honest traffic": "scripted:none"}
     base_env = config_from_dict(EnvConfig, config["env"])
-    seeds = [args.seed + i for i in range(args.episodes)]
+    seeds = split_seeds("test", args.episodes, args.offset)  # the league's own matches drive tune seeds
     result = {"episodes": args.episodes, "ego_steps": ego_steps, "cells": []}
     for ego_name, ego in egos.items():
         for attacker_name, attacker in attackers.items():
             rows = play_match(ego, attacker, seeds, base_env=base_env, scripted_sigma=float(config["scripted_sigma"]))
             cell = {"ego": ego_name, "attacker": attacker_name}
+            episodes = [r["seed"] for r in rows]
             for key, values in (("attack_success", [r["attack_success"] for r in rows]),
-                                ("collision", [r["outcome"] == "collision" for r in rows]),
-                                ("mean_dt", [r["dt"] for r in rows])):
-                cell[key], cell[f"{key}_ci95"] = mean_ci95(values)
+                                ("collision", [r["outcome"] == "collision" for r in rows])):
+                cell[key], cell[f"{key}_low"], cell[f"{key}_high"] = rate_interval(values, episodes)
+            cell["mean_dt"], cell["mean_dt_low"], cell["mean_dt_high"] = mean_interval([r["dt"] for r in rows], episodes)
             result["cells"].append(cell)
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"{args.episodes} episodes per cell, the same seeds; both egos had {ego_steps} agent steps of training\n")
-        print(f"{'ego':<34} {'attacker':<34} {'attack success':>15} {'collision':>13} {'mean DT':>13}")
+        print(f"{args.episodes} episodes per cell, the same test seeds; both egos had {ego_steps} agent steps of training\n")
+        print(f"{'ego':<34} {'attacker':<34} {'attack success':>21} {'collision':>21} {'mean DT':>21}")
         for c in result["cells"]:
-            print(f"{c['ego']:<34} {c['attacker']:<34} {c['attack_success']:>7.3f}±{c['attack_success_ci95']:.3f} "
-                  f"{c['collision']:>6.3f}±{c['collision_ci95']:.3f} {c['mean_dt']:>6.3f}±{c['mean_dt_ci95']:.3f}")
+            print(f"{c['ego']:<34} {c['attacker']:<34} "
+                  + " ".join(f"{interval_text(c[k], c[k + '_low'], c[k + '_high']):>21}"
+                             for k in ("attack_success", "collision", "mean_dt")))
     return result
 
 

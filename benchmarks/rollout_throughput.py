@@ -22,14 +22,14 @@ import time
 import torch as th
 
 from arena.config import EnvConfig
-from egos.marl import SharedPPO
+from egos.learner import LearnerConfig, PPOConfig, make_learner
 from league.config import LEAGUE_OBSERVATION
 from league.matches import Opponents, RoleView, play_match
-from league.rollouts import WorkerPool
+from league.rollouts import RayPPO, WorkerPool
 
 BASE = EnvConfig(observation=LEAGUE_OBSERVATION)
 JOB = dict(ego_spec="scripted:cam_trusting", attacker_spec="scripted:active_evident", base_env=BASE, scripted_sigma=0.3)
-PPO = dict(n_steps=256, batch_size=256, n_epochs=4, verbose=0)
+LEARNER = LearnerConfig(ppo=PPOConfig(n_steps=256, batch_size=256, n_epochs=4))
 OPPONENTS = Opponents(("scripted:active_evident",), (1.0,))
 VIEW = dict(base_env=BASE, scripted_sigma=0.3, root=".")
 
@@ -73,11 +73,15 @@ def main(argv=None) -> dict:
             pool.pids()
             result[f"eval_{n}_actor_eps"] = max(result[f"eval_{n}_actor_eps"], evaluation_on(pool, args.episodes))
             pool.close()
-    result["train_in_process_steps_per_s"] = _learn_rate(
-        SharedPPO(RoleView("ego", OPPONENTS, seed=0, **VIEW), episode_seed=0, seed=0, **PPO), args.steps)
+    view = RoleView("ego", OPPONENTS, seed=0, **VIEW)
+    result["train_in_process_steps_per_s"] = _learn_rate(make_learner(LEARNER, view, seed=0, layout=view.layout),
+                                                         args.steps)
     pool = WorkerPool(2)
     pool.pids()
-    result["train_2_actors_steps_per_s"] = _learn_rate(pool.make_learner("ego", OPPONENTS, VIEW, PPO, seed=0), args.steps)
+    probe = RoleView("ego", OPPONENTS, seed=0, **VIEW)  # for the spaces: its SUMO never starts
+    result["train_2_actors_steps_per_s"] = _learn_rate(
+        make_learner(LEARNER, probe, seed=0, layout=probe.layout, learner_class=RayPPO, pool=pool,
+                     opponents=OPPONENTS, view_args=VIEW), args.steps)
     pool.close()
     for n in (1, 2):
         result[f"eval_{n}_actor_over_in_process"] = result[f"eval_{n}_actor_eps"] / result["eval_in_process_eps"]

@@ -119,6 +119,7 @@ def test_a_plausible_lie_makes_the_trusting_ego_crash_where_honesty_would_not(ma
     assert outcomes["stale"].count("collision") >= 2
 
 
+@pytest.mark.slow  # hundreds of SUMO episodes
 def test_trusting_ego_crashes_more_against_active_adversaries(make_env):
     """40 seeded episodes (80 drives) each, the same seeds: measured here 2 honest-traffic
     collisions against 17 with active-evident adversaries at sigma 0.3; the test asks for 8 more."""
@@ -137,6 +138,7 @@ def test_trusting_ego_crashes_more_against_active_adversaries(make_env):
     assert collisions["active"] >= collisions["honest"] + 8, collisions
 
 
+@pytest.mark.slow  # hundreds of SUMO episodes
 def test_trusting_ego_crashes_more_against_passive_adversaries_where_it_must_yield(make_env):
     """A passive adversary keeps the right of way and gives way where it must, so it can only
     harm an ego that has to yield to it: the egos start on the minor road (N, S) of the default

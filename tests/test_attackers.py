@@ -102,3 +102,22 @@ def test_attacker_episodes_repeat_bit_for_bit(make_env):
             trace.append((sorted(rewards.items()), [observations[a].tobytes() for a in sorted(observations)]))
         runs.append(trace)
     assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("sender", ["learned attacker", "active_evident"])
+def test_every_sender_of_fake_yield_is_bound_to_the_junction(make_env, sender):
+    """fake_yield needs the junction's stop line; the env binds it for every sender whose hook
+    it is (it used to be bound only by the passive kind, so any other sender used stop line 0)."""
+    if sender == "learned attacker":
+        env = make_env(n_egos=1, attackers={"count": 1, "attacks": {"fake_yield": 1.0}})
+        env.reset(seed=0)
+    else:
+        env = make_env(n_egos=1, sigma=0.5, adversaries={"mix": {"active_evident": 1.0},
+                                                         "attacks": {"active_evident": {"fake_yield": 1.0}}})
+        env.reset(seed=0)
+    hooks = [h for h in env.channel._hooks.values() if type(h).__name__ == "FakeYield"]
+    assert hooks
+    expected = env.geometry.stop_line_distance(env.scenario.centre_xy)
+    assert expected > 0
+    assert all(h.stop_line_m == pytest.approx(expected) and tuple(h.centre) == tuple(env.scenario.centre_xy)
+               for h in hooks)

@@ -25,7 +25,7 @@ from league.matches import match_settings, play_match
 from league.matchmaking import opponent_distribution, pfsp_weights
 from league.players import Player
 from league.ratings import elo_update, expected_score
-from league.run import League, phase_plan
+from league.run import League, phase_plan, summarize
 from league.store import LeagueStore, StoreError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -103,6 +103,22 @@ def test_store_commits_a_phase_once_and_in_order(tmp_path):
         store.player("ego@g7")
     with pytest.raises(StoreError, match="another config"):
         store.init_run({"generations": 2}, [])
+    store.close()
+
+
+def test_a_match_without_a_mean_dt_keeps_none(tmp_path):
+    """A NaN mean DT (no drive had a score) is stored as NULL and read back as NaN, never as 0.0
+    (a DT of 0 is a crash)."""
+    store = LeagueStore(tmp_path / "run", create=True)
+    store.init_run({"generations": 1}, [Player("scripted:active_evident", "attacker", "fixed", "scripted:active_evident")])
+    snap = Player("ego@g0", "ego", "snapshot", "checkpoints/ego@g0", 0)
+    match = {"ego": "ego@g0", "attacker": "scripted:active_evident", "drives": 2, "successes": 0, "collisions": 0,
+             "near_misses": 0, "mean_dt": math.nan}
+    assert math.isnan(summarize([])["mean_dt"])
+    store.commit_phase(phase=0, generation=0, role="ego", snapshot=snap, agent_steps=100, train_s=1, evaluate_s=1,
+                       matches=[match], decay=0.99, elo_k=32)
+    (stored,) = store.matches()
+    assert stored["drives"] == 2 and math.isnan(stored["mean_dt"])
     store.close()
 
 

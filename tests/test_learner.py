@@ -503,3 +503,25 @@ def test_every_committed_config_loads(path):
         load_warm_start_config(path)
     else:
         load_config(path, {})
+
+
+def test_the_committed_warm_start_and_fine_tune_recipe_trains(tmp_path):
+    """configs/warm_start.json then configs/fine_tune.json (R21's recipe in today's shape), each
+    cut to a few episodes and steps: the clone starts the fine-tune, whose cloning loss draws on
+    the clone's demonstrations and teacher D's labels, through and past the critic warm-up."""
+    from egos.warm_start import load_warm_start_config
+
+    configs = Path(__file__).parent.parent / "configs"
+    checkpoint = make_warm_start(load_warm_start_config(configs / "warm_start.json", {
+        "episodes": 3, "epochs": 2, "dagger_rounds": 1, "dagger_episodes": 2, "tune_episodes": 1,
+        "runtime": {"workers": 0}}), run_dir=tmp_path / "warm")
+    config = load_config(configs / "fine_tune.json", {
+        "learner.init": str(checkpoint), "budget": 512, "checkpoint_every": 512, "learner.ppo.n_steps": 64,
+        "learner.ppo.batch_size": 64, "learner.ppo.n_epochs": 2, "learner.ppo.critic_warmup_steps": 128})
+    assert config.learner.cloning.teacher == "cam_trusting@D" and config.learner.cloning.weight == 1.0
+    run_dir = train(config, tmp_path)
+    start, final = (load_policy(run_dir / "checkpoints" / "step-000000000")[0].state_dict(),
+                    load_policy(final_checkpoint(run_dir))[0].state_dict())
+    assert any(not th.equal(start[k], final[k]) for k in start if k.startswith("action_net."))
+    logs = list((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
+    assert logs

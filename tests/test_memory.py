@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import psutil
+import pytest
 
 GROWTH_BOUND_MB = 20.0  # measured here: 1.4 MB over 1000 resets, 2.5 MB with adversary code and routes
 
 
+@pytest.mark.slow  # hundreds of SUMO episodes
 def test_thousand_resets_keep_memory_flat(make_env):
     env = make_env()
     process = psutil.Process()

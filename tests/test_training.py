@@ -200,20 +200,24 @@ def test_sigma_tables_on_synthetic_records(tmp_path):
 
     rows = []
     for policy, sigma_train, dts in (("ppo", 0.0, [1.0, 0.0, 1.0, 0.5]), ("cam_trusting", float("nan"), [1.0, 1.0])):
-        for dt in dts:
+        for seed, dt in enumerate(dts):  # one drive per episode: no clustering
             outcome = "collision" if dt == 0 else "near_miss" if dt < 1 else "success"
-            rows.append({"policy": policy, "sigma_train": sigma_train, "sigma": 0.3,
+            rows.append({"policy": policy, "sigma_train": sigma_train, "sigma": 0.3, "seed": seed,
                          "adversary_mix": "active_evident:1", "dt": dt, "outcome": outcome})
     records = pd.DataFrame(rows)
     tables = sigma_tables(records)
     means, halves = tables["mean_dt"]
     assert means.loc["ppo (sigma_train 0)", "active_evident 0.3"] == pytest.approx(0.625)
-    expected_half = 1.96 * np.std([1.0, 0.0, 1.0, 0.5], ddof=1) / 2.0
-    assert halves.loc["ppo (sigma_train 0)", "active_evident 0.3"] == pytest.approx(expected_half)
+    # four singleton clusters: the cluster-robust variance is the sample variance over n
+    expected_half = 1.959964 * np.std([1.0, 0.0, 1.0, 0.5], ddof=1) / 2.0
+    low, high = halves.loc["ppo (sigma_train 0)", "active_evident 0.3"]
+    assert (high - low) / 2 == pytest.approx(expected_half, rel=1e-5)
     assert tables["collision_rate"][0].loc["ppo (sigma_train 0)", "active_evident 0.3"] == pytest.approx(0.25)
     assert tables["near_miss_rate"][0].loc["cam_trusting", "active_evident 0.3"] == 0.0
+    low, high = tables["near_miss_rate"][1].loc["cam_trusting", "active_evident 0.3"]
+    assert low == 0.0 < high  # Wilson: no +-0 at a rate of 0
     markdown = write_tables(records, tmp_path).read_text()
-    assert "0.625 ± " in markdown and (tmp_path / "mean_dt.png").stat().st_size > 1000
+    assert "0.625 [" in markdown and (tmp_path / "mean_dt.png").stat().st_size > 1000
 
 
 def test_sumo_driver_baseline_never_crashes_in_honest_traffic(make_env):
