@@ -100,13 +100,21 @@ def make_teacher(spec: str, env):
         raise ConfigError(f"learner.cloning.teacher: {exc}") from None
 
 
-def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
-    """Train per ``config`` into ``run_dir`` (default: a new ``OUT/train-<time>-seed<n>``); returns it."""
-    run_dir = Path(run_dir) if run_dir is not None else Path(out) / f"train-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
-    checkpoints = run_dir / "checkpoints"
-    checkpoints.mkdir(parents=True, exist_ok=True)
+def start_run(kind: str, config, out: str | Path, run_dir: str | Path | None) -> tuple[Path, dict]:
+    """The run folder (``run_dir``, or a new ``OUT/<kind>-<time>-seed<n>``) with the resolved
+    config written into it as ``config.json``; returns the folder and that config."""
+    run_dir = Path(run_dir) if run_dir is not None else \
+        Path(out) / f"{kind}-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
+    run_dir.mkdir(parents=True, exist_ok=True)
     resolved = config_to_dict(config)
     (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
+    return run_dir, resolved
+
+
+def train(config: TrainConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
+    """Train per ``config`` into ``run_dir`` (default: a new ``OUT/train-<time>-seed<n>``); returns it."""
+    run_dir, resolved = start_run("train", config, out, run_dir)
+    (run_dir / "checkpoints").mkdir(exist_ok=True)
     started = time.time()
     env = arena.parallel_env(config=config.env)
     # Driving: one torch thread is faster than two here (measured 1203 against 962 agent

@@ -27,7 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 
 import arena
-from arena.config import config_from_dict, config_to_dict
+from arena.config import config_from_dict
 from arena.splits import split_seeds
 from egos.checkpoint import save_checkpoint
 from egos.evaluate import run_drive_tests
@@ -35,6 +35,7 @@ from egos.learner import make_learner, save_demonstrations
 from egos.policies import make_policy
 from egos.pretrain import WarmStartConfig, fit_to_teacher, greedy_driver
 from egos.threads import torch_threads
+from egos.train import start_run
 
 
 def load_warm_start_config(path: str | Path | None, overrides: dict | None = None) -> WarmStartConfig:
@@ -54,11 +55,7 @@ def tune_outcomes(env, driver, seeds: list[int]) -> dict:
 
 def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
     """Run the warm start of ``config``; returns the clone's checkpoint folder."""
-    run_dir = Path(run_dir) if run_dir is not None else \
-        Path(out) / f"warm-start-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
-    run_dir.mkdir(parents=True, exist_ok=True)
-    resolved = config_to_dict(config)
-    (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
+    run_dir, resolved = start_run("warm-start", config, out, run_dir)
     started = time.time()
     env = arena.parallel_env(config=config.env)
     # driving on one thread (a forward pass for two egos is tiny); the fits take runtime.fit_threads

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import torch as th
 
-import arena
 from arena.config import ConfigError, config_from_dict
 from egos.checkpoint import CheckpointError, load_policy, save_checkpoint
 from egos.learner import (CloningConfig, CloningLoss, LearnerConfig, RuntimeConfig, load_demonstrations,
