@@ -20,7 +20,7 @@ Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phas
 
 A killed run resumes at the first uncommitted phase (``python -m league train --resume``); work
 of the interrupted phase is redone from its start, its checkpoint and record parts overwritten.
-With ``workers`` > 0 training fragments and evaluation episodes run on Ray actors
+With ``runtime.workers`` > 0 training fragments and evaluation episodes run on Ray actors
 (``league.rollouts``); the numbers do not depend on it except through floating-point order.
 """
 from __future__ import annotations
