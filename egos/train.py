@@ -1,7 +1,8 @@
 """Train one shared ego policy (parameter sharing over every ego) with stable-baselines3.
 
     python -m egos.train [--config configs/train_scratch.json] [--sigma 0.3] [--algo ppo|dqn]
-                         [--init CHECKPOINT] [--seed 0] [--budget 20000] [--scenario cross_priority] [--out runs]
+                         [--init CHECKPOINT] [--seed 0] [--budget 20000] [--scenario cross_priority]
+                         [--out runs | --run-dir DIR]
 
 Options come from a JSON config file (:class:`TrainConfig`, unknown keys are errors), each of the
 flags above overriding its field. A run folder ``OUT/train-<time>/`` receives the resolved config
@@ -165,11 +166,12 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--seed", type=int)
     parser.add_argument("--budget", type=int, help="agent steps")
     parser.add_argument("--scenario")
-    parser.add_argument("--out", default="runs")
+    parser.add_argument("--out", default="runs", help="parent of a new train-<time>-seed<n> folder")
+    parser.add_argument("--run-dir", help="this folder instead")
     args = parser.parse_args(argv)
     config = load_config(args.config, {"learner.algorithm": args.algo, "learner.init": args.init, "seed": args.seed,
                                        "budget": args.budget, "env.sigma": args.sigma, "env.scenario": args.scenario})
-    return train(config, args.out)
+    return train(config, args.out, run_dir=args.run_dir)
 
 
 if __name__ == "__main__":
