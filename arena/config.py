@@ -11,8 +11,10 @@ from __future__ import annotations
 import collections.abc
 import dataclasses
 import difflib
+import json
 import math
 import typing
+from pathlib import Path
 from typing import Any, Mapping
 
 from arena.scenario import DEFAULT_SCENARIO
@@ -383,6 +385,34 @@ def _coerce(value: Any, hint: Any, field: str) -> Any:
             raise ConfigError(f"{field}: expected a string, got {value!r}")
         return value
     return value
+
+
+def read_config_file(path: str | Path | None) -> dict:
+    """A JSON config file's data ({} for None), with clear errors for a missing or broken file."""
+    if path is None:
+        return {}
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config: {path} is not a file")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"config: {path} is not valid JSON ({exc})") from None
+
+
+def load_config_file(cls: type, path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> Any:
+    """``cls`` from a JSON config file (or its defaults, for None) with ``overrides``: dotted
+    field -> value (e.g. ``learner.ppo.n_steps``; a None value is skipped)."""
+    data = read_config_file(path)
+    for key, value in (overrides or {}).items():
+        if value is None:
+            continue
+        *sections, field = key.split(".")
+        target = data
+        for section in sections:
+            target = target.setdefault(section, {})
+        target[field] = value
+    return config_from_dict(cls, data)
 
 
 def config_to_dict(config: Any) -> dict:

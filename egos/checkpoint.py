@@ -45,7 +45,7 @@ class CheckpointError(ValueError):
     """A checkpoint is missing, damaged, or does not fit the env it is used with."""
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         for block in iter(lambda: handle.read(1 << 20), b""):
@@ -94,7 +94,7 @@ def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, obs
             "config": config,
             "versions": versions(),
             "git_revision": git_revision(),
-            "weights_sha256": _sha256(tmp / WEIGHTS),
+            "weights_sha256": file_sha256(tmp / WEIGHTS),
             **(extra or {}),
         }
         if attach is not None:
@@ -139,7 +139,7 @@ def load_policy(path: str | Path, *, observation_size: int | None = None) -> tup
     if observation_size is not None and observation_size != size:
         raise CheckpointError(f"{path}: the checkpoint expects observations of size {size}, "
                               f"the env gives {observation_size}")
-    if _sha256(path / WEIGHTS) != meta.get("weights_sha256"):
+    if file_sha256(path / WEIGHTS) != meta.get("weights_sha256"):
         raise CheckpointError(f"{path / WEIGHTS}: SHA-256 does not match meta.json (truncated or tampered)")
     policy_class = POLICY_CLASSES.get(meta.get("algorithm"))
     if policy_class is None:

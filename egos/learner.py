@@ -22,7 +22,6 @@ that cannot honour a field refuses it (:func:`refuse_unsupported`), naming the f
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 from pathlib import Path
 
@@ -30,7 +29,7 @@ import numpy as np
 import torch as th
 
 from arena.config import ConfigError, _require
-from egos.checkpoint import CheckpointError, checkpoint_role, load_policy, read_meta
+from egos.checkpoint import CheckpointError, checkpoint_role, file_sha256, load_policy, read_meta
 from egos.extractors import EXTRACTORS, policy_kwargs
 from egos.marl import SharedDQN, SharedPPO
 
@@ -279,17 +278,13 @@ def start_from(policy, path: str | Path, *, layout: dict, role: str) -> dict:
 
 # -- demonstrations stored with a checkpoint --------------------------------------------------------------
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def save_demonstrations(checkpoint: str | Path, observations: np.ndarray, actions: np.ndarray) -> dict:
     """Store labelled states beside a checkpoint's weights (plain arrays, no pickle); returns the
     entry for its ``meta.json`` (file, transitions, SHA-256)."""
     path = Path(checkpoint) / DEMONSTRATIONS
     np.savez_compressed(path, observations=np.asarray(observations, dtype=np.float32),
                         actions=np.asarray(actions, dtype=np.int64))
-    return {"file": DEMONSTRATIONS, "transitions": int(len(actions)), "sha256": _sha256(path)}
+    return {"file": DEMONSTRATIONS, "transitions": int(len(actions)), "sha256": file_sha256(path)}
 
 
 def load_demonstrations(checkpoint: str | Path) -> tuple[np.ndarray, np.ndarray] | None:
@@ -299,7 +294,7 @@ def load_demonstrations(checkpoint: str | Path) -> tuple[np.ndarray, np.ndarray]
     if not entry:
         return None
     path = Path(checkpoint) / entry["file"]
-    if not path.is_file() or _sha256(path) != entry["sha256"]:
+    if not path.is_file() or file_sha256(path) != entry["sha256"]:
         raise CheckpointError(f"{path}: missing, or its SHA-256 does not match meta.json (truncated or tampered)")
     with np.load(path, allow_pickle=False) as data:
         return data["observations"], data["actions"]

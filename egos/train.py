@@ -28,7 +28,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 import arena
-from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
+from arena.config import ConfigError, EnvConfig, _require, config_to_dict, load_config_file
 from egos.checkpoint import save_checkpoint
 from egos.learner import ALGORITHMS, LearnerConfig, RuntimeConfig, make_learner, refuse_unsupported
 from egos.policies import make_policy
@@ -59,18 +59,8 @@ class TrainConfig:
 
 
 def load_config(path: str | Path | None, overrides: dict) -> TrainConfig:
-    """The config file (or the defaults) with ``overrides`` (dotted field -> value, e.g.
-    ``learner.ppo.n_steps``; None values are skipped)."""
-    data = json.loads(Path(path).read_text()) if path else {}
-    for key, value in overrides.items():
-        if value is None:
-            continue
-        *sections, field = key.split(".")
-        target = data
-        for section in sections:
-            target = target.setdefault(section, {})
-        target[field] = value
-    return config_from_dict(TrainConfig, data)
+    """The config file (or the defaults) with ``overrides`` (``arena.config.load_config_file``)."""
+    return load_config_file(TrainConfig, path, overrides)
 
 
 class TrainingProgress(BaseCallback):

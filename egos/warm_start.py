@@ -27,7 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 
 import arena
-from arena.config import config_from_dict
+from arena.config import load_config_file
 from arena.splits import split_seeds
 from egos.checkpoint import save_checkpoint
 from egos.evaluate import run_drive_tests
@@ -39,9 +39,8 @@ from egos.train import start_run
 
 
 def load_warm_start_config(path: str | Path | None, overrides: dict | None = None) -> WarmStartConfig:
-    data = json.loads(Path(path).read_text()) if path else {}
-    data.update({k: v for k, v in (overrides or {}).items() if v is not None})
-    return config_from_dict(WarmStartConfig, data)
+    """The config file (or the defaults) with ``overrides`` (``arena.config.load_config_file``)."""
+    return load_config_file(WarmStartConfig, path, overrides)
 
 
 def tune_outcomes(env, driver, seeds: list[int]) -> dict:

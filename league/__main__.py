@@ -19,12 +19,12 @@ import sys
 import time
 from pathlib import Path
 
-from arena.config import ConfigError, EnvConfig, config_from_dict
+from arena.config import ConfigError, EnvConfig, config_from_dict, read_config_file
 from arena.records import interval_text, write_records
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from arena.stats import mean_interval, rate_interval
 from egos.checkpoint import CheckpointError, read_meta
-from league.config import LEAGUE_OBSERVATION, LeagueConfig, read_league_config
+from league.config import LEAGUE_OBSERVATION, LeagueConfig
 from league.matches import LEAGUE_COLUMNS, check_spec, play_match
 from league.players import scripted_name
 from league.store import LeagueStore, StoreError
@@ -46,7 +46,7 @@ def _train(args) -> Path:
         store.close()
         config = config_from_dict(LeagueConfig, _with_runtime(stored, args))
     else:
-        config = config_from_dict(LeagueConfig, _with_runtime(read_league_config(args.config), args))
+        config = config_from_dict(LeagueConfig, _with_runtime(read_config_file(args.config), args))
         run_dir = Path(args.out) / f"league-{time.strftime('%Y%m%d-%H%M%S')}"
     from league.rollouts import open_pool
     from league.run import League

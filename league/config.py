@@ -6,10 +6,9 @@ into the run directory, so a run says exactly what it did.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
-from arena.config import ConfigError, EnvConfig, ObservationConfig, _require, config_from_dict
+from arena.config import EnvConfig, ObservationConfig, _require, load_config_file
 from arena.splits import EVALUATION_SPLITS
 from egos.learner import LearnerConfig, PPOConfig, RuntimeConfig, refuse_unsupported
 from league.matchmaking import MATCHMAKING
@@ -98,20 +97,6 @@ class LeagueConfig:
                  f"the scripted egos {list(self.scripted_egos)} need {missing} too")
 
 
-def read_league_config(path: str | Path | None) -> dict:
-    """A league config file's data ({} for None), with clear errors for a missing or broken file."""
-    if path is None:
-        return {}
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"config: {path} is not a file")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"config: {path} is not valid JSON ({exc})") from None
-
-
 def load_league_config(path: str | Path | None, overrides: dict | None = None) -> LeagueConfig:
-    data = read_league_config(path)
-    data.update({k: v for k, v in (overrides or {}).items() if v is not None})
-    return config_from_dict(LeagueConfig, data)
+    """The config file (or the defaults) with ``overrides`` (``arena.config.load_config_file``)."""
+    return load_config_file(LeagueConfig, path, overrides)

@@ -34,7 +34,7 @@ def final_checkpoint(run_dir):
 
 
 def hyper_parameters(model) -> dict:
-    return {"class": type(model).__mro__[1].__name__ if type(model).__name__ == "RayPPO" else type(model).__name__,
+    return {"class": type(model).__name__,
             "n_steps": model.n_steps, "batch_size": model.batch_size, "n_epochs": model.n_epochs,
             "learning_rate": model.learning_rate, "gamma": model.gamma, "gae_lambda": model.gae_lambda,
             "ent_coef": model.ent_coef, "vf_coef": model.vf_coef, "clip_range": model.clip_range(1.0),
