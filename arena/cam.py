@@ -69,6 +69,8 @@ class CamChannel:
         self._ids: Sequence[str] = ()
         # Neighbour tables: one (slots, CAM_FIELDS) array per receiver; time -inf = never heard.
         self._receiver_row: dict[str, int] = {}
+        self._receivers_version = 0  # bumped when a receiver comes or goes (see _receivers_on_road)
+        self._receiver_cache_key = None
         self._latest = np.zeros((0, len(self._id_of_slot), len(CAM_FIELDS)))
         self._in_flight: collections.deque = collections.deque()
         self._log_senders: list[Sequence[str]] = []
@@ -96,12 +98,14 @@ class CamChannel:
         if receiver in self._receiver_row:
             return
         self._receiver_row[receiver] = len(self._latest)
+        self._receivers_version += 1
         fresh = np.zeros((1, len(self._id_of_slot), len(CAM_FIELDS)))
         fresh[:, :, TIME] = -np.inf
         self._latest = np.concatenate([self._latest, fresh])
 
     def remove_receiver(self, receiver: str) -> None:
         self._receiver_row.pop(receiver, None)
+        self._receivers_version += 1
 
     # -- the per-step work ----------------------------------------------------------------------
     def step(self, step_index: int, time_s: float, ids: Sequence[str], slots: np.ndarray, state: np.ndarray) -> None:
@@ -159,23 +163,33 @@ class CamChannel:
 
     def _transmit(self, step_index: int, state: np.ndarray, sender_slots: np.ndarray,
                   true_cams: np.ndarray, claimed: np.ndarray, valid: np.ndarray | None) -> None:
-        present = [(self._row_of[r], row) for r, row in self._receiver_row.items() if r in self._row_of]
-        if not present:
+        state_rows, table_rows = self._receivers_on_road()
+        if len(state_rows) == 0:
             return
-        state_rows, table_rows = zip(*present)
-        receiver_xy = state[list(state_rows), 0:2]
-        heard = _in_range(receiver_xy, true_cams[:, X:Y + 1], self.config.range_m ** 2)
+        range_sq = self.config.range_m ** 2
+        heard = _in_range(state, state_rows, true_cams, range_sq)
         if valid is not None:  # the receivers drop what fails a check, and claims from out of range
             heard &= valid[None, :]
-            heard &= _in_range(receiver_xy, claimed[:, X:Y + 1], self.config.range_m ** 2)
+            heard &= _in_range(state, state_rows, claimed, range_sq)
         if self.config.loss_prob > 0.0:
             heard &= self.rng.random(heard.shape) >= self.config.loss_prob
         # A receiver's own CAM lands in its own slot too; neighbours() never returns it.
-        delivery = (np.array(table_rows), sender_slots, claimed, heard)
+        delivery = (table_rows, sender_slots, claimed, heard)
         if self.latency_steps == 0:
             self._deliver(*delivery)
         else:
             self._in_flight.append((step_index + self.latency_steps, delivery))
+
+    def _receivers_on_road(self) -> tuple[np.ndarray, np.ndarray]:
+        """The receivers on the road now: their rows in the step's state and in the neighbour
+        tables; kept until the vehicle set or the receivers change."""
+        key = (self._ids, self._receivers_version)
+        if self._receiver_cache_key != key:
+            present = [(self._row_of[r], row) for r, row in self._receiver_row.items() if r in self._row_of]
+            self._receiver_rows = (np.array([p[0] for p in present], dtype=np.int64),
+                                   np.array([p[1] for p in present], dtype=np.int64))
+            self._receiver_cache_key = key
+        return self._receiver_rows
 
     def _deliver_due(self, step_index: int) -> None:
         while self._in_flight and self._in_flight[0][0] <= step_index:
@@ -229,13 +243,15 @@ class CamChannel:
 # The two per-step kernels of the channel: plain loops, compiled, because on ~20 vehicles
 # numpy's per-call overhead, not the arithmetic, is the cost.
 @njit(cache=True)
-def _in_range(receiver_xy: np.ndarray, sender_xy: np.ndarray, range_sq: float) -> np.ndarray:
-    """(R, S) True where sender s is within range of receiver r (true positions)."""
-    heard = np.empty((len(receiver_xy), len(sender_xy)), dtype=np.bool_)
-    for r in range(len(receiver_xy)):
-        for s in range(len(sender_xy)):
-            dx = receiver_xy[r, 0] - sender_xy[s, 0]
-            dy = receiver_xy[r, 1] - sender_xy[s, 1]
+def _in_range(state: np.ndarray, receiver_rows: np.ndarray, cams: np.ndarray, range_sq: float) -> np.ndarray:
+    """(R, S) True where CAM s was sent from within range of receiver r (the receivers' true
+    positions are rows ``receiver_rows`` of ``state``; the senders' are the CAMs' x, y)."""
+    heard = np.empty((len(receiver_rows), len(cams)), dtype=np.bool_)
+    for r in range(len(receiver_rows)):
+        rx, ry = state[receiver_rows[r], 0], state[receiver_rows[r], 1]
+        for s in range(len(cams)):
+            dx = rx - cams[s, X]
+            dy = ry - cams[s, Y]
             heard[r, s] = dx * dx + dy * dy <= range_sq
     return heard
 

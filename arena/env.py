@@ -42,13 +42,13 @@ from arena import registry
 from arena.attackers import AttackerTrack, final_info as attacker_final_info, nearest_ego, speed_and_signal
 from arena.attackers import step_reward as attacker_step_reward
 from arena.config import AdversaryConfig, ConfigError, EnvConfig
-from arena.geometry import PathHistory
+from arena.geometry import PairMinima, PathHistory
 from arena.junction import movement_edges, net_geometry
 from arena.observation import ObservationLayout
 from arena.population import Population, assign_adversaries, attacker_ids, ego_ids, sample_population
 from arena.scenario import load_scenario
 from arena.scoring import closeness, drive_test_score
-from arena.sumo import STEP_LENGTH_S, SumoSimulation
+from arena.sumo import STEP_LENGTH_S, SumoSimulation, VehicleStates
 
 EGO_SPEED_MODE = 0b100110  # bits 1, 2: respect accel/decel limits; bit 5: ignore right of way in the junction
 SUMO_DEFAULT_SPEED_MODE = 31
@@ -70,8 +70,7 @@ class EgoTrack:
     partner: str | None = None
     partner_kind: str | None = None
     last_row: np.ndarray | None = None  # last true (x, y, speed, heading, accel, signals)
-    minima: dict = dataclasses.field(default_factory=dict)  # other id -> [min TTC, min gap]
-    min_gap: float = math.inf  # [m], exact below GAP_EXACT_BELOW_M, a lower bound above it
+    index: int = 0  # its row in the env's PairMinima (minimum TTC and gap against each vehicle)
     step_closeness: float = 0.0  # largest closeness c to any vehicle since the last decision
     near_missed: bool = False  # some closeness above 0 so far: the drive test is a near miss at best
 
@@ -198,6 +197,7 @@ class IntersectionEnv(ParallelEnv):
         self._slot_of = {v.vehicle_id: i for i, v in enumerate(population.vehicles)}
         self._length_of_slot, self._width_of_slot = self._add_vehicles(population)
         geometry = self.geometry
+        self._states = VehicleStates(self.sim.sumo, len(population.vehicles))
         self._paths = PathHistory(len(population.vehicles),
                                   [geometry.route_paths(*movement_edges(v.route_id)) for v in population.vehicles])
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
@@ -223,7 +223,9 @@ class IntersectionEnv(ParallelEnv):
         self._no_suspicion = np.zeros(len(population.vehicles))
         for agent in self.possible_agents:  # an agent hears CAMs from the step it is on the road
             self.channel.add_receiver(agent)
-        self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id) for v in population.egos}
+        self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id, index=k)
+                        for k, v in enumerate(population.egos)}
+        self._minima = PairMinima(len(self._tracks), len(population.vehicles))
         self._attackers = {v.vehicle_id: AttackerTrack(v.vehicle_id, v.route_id, v.attack)
                            for v in population.attackers}
         self._collisions: list[dict] = []
@@ -422,13 +424,7 @@ class IntersectionEnv(ParallelEnv):
         sumo.simulationStep()
         self._step_index += 1
         now = self._now()
-        vehicle = sumo.vehicle
-        ids = vehicle.getIDList()
-        state = np.array(
-            [(*vehicle.getPosition(v), vehicle.getSpeed(v), vehicle.getAngle(v),
-              vehicle.getAcceleration(v), vehicle.getSignals(v)) for v in ids],
-            dtype=float,
-        ).reshape(len(ids), 6)
+        ids = self._states.ids()
         # A collision removes both parties, so the step before is the only place left to
         # find where the crash happened (see _on_collisions).
         self._previous = (self._ids, self._state)
@@ -436,6 +432,7 @@ class IntersectionEnv(ParallelEnv):
             self._slots = np.array([self._slot_of[v] for v in ids], dtype=np.int64)
             self._lengths, self._widths = self._length_of_slot[self._slots], self._width_of_slot[self._slots]
             self._ego_rows = [(track, ids.index(agent)) for agent, track in self._tracks.items() if agent in ids]
+        state = self._states.read(ids, self._slots)
         self._ids, self._state = ids, state
         self._paths.update(self._slots, state, STEP_LENGTH_S)
         collisions = sumo.simulation.getCollisions()
@@ -583,21 +580,14 @@ class IntersectionEnv(ParallelEnv):
         gap, ttc, exact = self._paths.closeness(self._slots, state, self._lengths, self._widths, rows,
                                                 self.config.near_miss.ttc_horizon_s, STEP_LENGTH_S,
                                                 GAP_EXACT_BELOW_M)
-        for (track, _), low in zip(active_rows, gap.min(axis=1).tolist()):
-            if low < track.min_gap:
-                track.min_gap = low
-        if exact.any():
-            gaps, ttcs = gap.tolist(), ttc.tolist()
+        self._minima.add(np.array([track.index for track, _ in active_rows]), self._slots, gap, ttc, exact,
+                         self._step_index)
+        reward_cfg = self.config.reward
+        if (reward_cfg.near_miss != 0.0 or reward_cfg.near_miss_event != 0.0) and exact.any():  # only they read it
             thresholds = self.config.near_miss
-            reward_cfg = self.config.reward
-            per_step = reward_cfg.near_miss != 0.0 or reward_cfg.near_miss_event != 0.0  # only they read it
             for e, o in np.argwhere(exact).tolist():
                 track = active_rows[e][0]
-                minima = track.minima.setdefault(ids[o], [math.inf, math.inf])
-                minima[0] = min(minima[0], ttcs[e][o])
-                minima[1] = min(minima[1], gaps[e][o])
-                if per_step:
-                    track.step_closeness = max(track.step_closeness, closeness(ttcs[e][o], gaps[e][o], thresholds))
+                track.step_closeness = max(track.step_closeness, closeness(float(ttc[e, o]), float(gap[e, o]), thresholds))
 
     def _track(self, agent: str):
         return self._tracks.get(agent) or self._attackers[agent]
@@ -624,15 +614,17 @@ class IntersectionEnv(ParallelEnv):
         return np.concatenate(frames)
 
     def _final_info(self, track: EgoTrack) -> dict[str, Any]:
+        vehicles = self.population.vehicles
+        minima = {vehicles[slot].vehicle_id: (ttc, gap) for slot, ttc, gap in self._minima.of(track.index)}
         outcome, score = drive_test_score(
             collided=track.outcome == "collision", crossed=track.outcome == "crossed",
-            per_vehicle_minima={k: tuple(v) for k, v in track.minima.items()}, thresholds=self.config.near_miss,
+            per_vehicle_minima=minima, thresholds=self.config.near_miss,
         )
         if track.outcome == "collision":  # contact, by SUMO's word: the last measured step was before it
             min_ttc, min_gap = 0.0, 0.0
         else:
-            min_ttc = min((m[0] for m in track.minima.values()), default=math.inf)
-            min_gap = track.min_gap
+            min_ttc = min((m[0] for m in minima.values()), default=math.inf)
+            min_gap = float(self._minima.min_gap[track.index])
         crossed = track.outcome == "crossed"
         return {
             "role": self.roles[track.agent],

@@ -303,15 +303,25 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
                 ttc[e, j] = 0.0
                 continue
             first = max(1, int(math.floor(t_meet / resolution_s)))
-            for k in range(first, steps + 1):
+            # Along a route a front moves at most speed * dt (the polylines are walked by arc
+            # length), so fronts d apart stay farther than ``reach`` for the next
+            # (d - reach) / ((v_i + v_j) dt) steps: those steps are skipped, not tested. The
+            # margin keeps the skip far from any case the per-step test would decide otherwise.
+            closing = (speed[i] + speed[j]) * resolution_s
+            k = first
+            while k <= steps:
                 t = k * resolution_s
                 if routed:
                     a_i, b_i = poly_start[poly[i]], poly_end[poly[i]]
                     a_j, b_j = poly_start[poly[j]], poly_end[poly[j]]
                     fxi, fyi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t)
                     fxj, fyj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t)
-                    if math.hypot(fxi - fxj, fyi - fyj) > reach:
-                        continue  # fronts farther apart than the footprints reach: no contact now
+                    beyond = math.hypot(fxi - fxj, fyi - fyj) - reach
+                    if beyond > 0.0:  # fronts farther apart than the footprints reach: no contact now
+                        if closing <= 0.0:
+                            break  # neither moves: never
+                        k += 1 + max(0, int((beyond - 1e-6) / closing))
+                        continue
                     rxi, ryi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t - length[i])
                     rxj, ryj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t - length[j])
                     footprint(fxi, fyi, rxi, ryi, width[i], 0.0, 0.0, pa)
@@ -322,6 +332,7 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
                 if polygons_overlap(pa, pb):
                     ttc[e, j] = t
                     break
+                k += 1
     return gap, ttc, exact
 
 
@@ -361,6 +372,56 @@ class PathHistory:
                          self.points, self.count, self.head, rows, horizon_s, resolution_s, exact_below_m,
                          self.route_pts, self.route_arc, self.poly_start, self.poly_end, self.slot_first,
                          self.slot_count)
+
+
+class PairMinima:
+    """Each ego's minimum TTC [s] and gap [m] against each other vehicle over its drive (exact
+    pairs only, see :func:`closeness`), and its minimum gap to anything (one per episode).
+
+    Kept in arrays and updated by one compiled call per step, since it runs every 0.1 s.
+    :meth:`of` lists the vehicles in the order they first came close (step, then row), which
+    fixes the order the near-miss score multiplies them in.
+
+    Args:
+        n_egos: egos of the episode (rows); n_slots: vehicles of the episode (columns).
+    """
+
+    def __init__(self, n_egos: int, n_slots: int) -> None:
+        self.minima = np.full((n_egos, n_slots, 2), np.inf)  # [..., 0] min TTC, [..., 1] min gap
+        self.first_seen = np.full((n_egos, n_slots, 2), -1, dtype=np.int64)  # step and row of first exact pair
+        self.min_gap = np.full(n_egos, np.inf)  # exact below the exact-gap distance, a lower bound above
+
+    def add(self, egos: np.ndarray, slots: np.ndarray, gap: np.ndarray, ttc: np.ndarray, exact: np.ndarray,
+            step_index: int) -> None:
+        """One step's :func:`closeness` output; ``egos[e]`` is the ego index of its row e."""
+        _accumulate_minima(egos, slots, gap, ttc, exact, step_index, self.minima, self.first_seen, self.min_gap)
+
+    def of(self, ego: int) -> list[tuple[int, float, float]]:
+        """(slot, min TTC [s], min gap [m]) of each vehicle that was an exact pair of ``ego``."""
+        seen = np.flatnonzero(self.first_seen[ego, :, 0] >= 0).tolist()
+        seen.sort(key=lambda slot: (self.first_seen[ego, slot, 0], self.first_seen[ego, slot, 1]))
+        return [(slot, float(self.minima[ego, slot, 0]), float(self.minima[ego, slot, 1])) for slot in seen]
+
+
+@njit(cache=True)
+def _accumulate_minima(egos, slots, gap, ttc, exact, step_index, minima, first_seen, min_gap):
+    for e in range(gap.shape[0]):
+        k = egos[e]
+        low = np.inf
+        for o in range(gap.shape[1]):
+            g = gap[e, o]
+            if g < low:
+                low = g
+            if exact[e, o]:
+                s = slots[o]
+                if first_seen[k, s, 0] < 0:
+                    first_seen[k, s, 0], first_seen[k, s, 1] = step_index, o
+                if ttc[e, o] < minima[k, s, 0]:
+                    minima[k, s, 0] = ttc[e, o]
+                if g < minima[k, s, 1]:
+                    minima[k, s, 1] = g
+        if low < min_gap[k]:
+            min_gap[k] = low
 
 
 def pair_gap_and_ttc(front_a, angle_a, speed_a, front_b, angle_b, speed_b, *, length=(5.0, 5.0),

@@ -26,10 +26,14 @@ simulation that holds libsumo now, and refuses a second one with a clear error.
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import tempfile
 from pathlib import Path
 from typing import Sequence
+
+import numpy as np
+from numba import njit
 
 STEP_LENGTH_S = 0.1
 
@@ -210,3 +214,68 @@ class SumoSimulation:
             f"SUMO ({self.backend}) refused to start with {files}: "
             f"{log or type(exc).__name__ + ': ' + str(exc)}"
         )
+
+
+class VehicleStates:
+    """Each step's true state of every vehicle on the road, one read per step.
+
+    ``read(ids, slots)`` returns an (n, 6) array in the row order of ``ids``: x, y [m] (front
+    bumper), speed [m/s], heading [deg], acceleration [m/s^2] and SUMO's signal bits. It is the
+    plain getter loop with two savings, both exact (the same doubles as the getters):
+
+    * with libsumo it calls the SWIG functions behind libsumo's static methods directly, one
+      Python frame fewer per value (libsumo's vehicle subscriptions and context subscriptions
+      were measured slower than getters on this env's 10-20 vehicles);
+    * acceleration is derived, not read: SUMO sets a vehicle's acceleration to its last step's
+      speed change over the step length (``SPEED2ACCEL(vNext - v)`` in ``MSVehicle``), so
+      ``(v - v_prev) / step_length`` is the same double. A vehicle with no previous speed here
+      (new on the road) is read from SUMO. Without teleports (``--time-to-teleport -1``) a
+      vehicle's steps on the road are consecutive.
+
+    Args:
+        sumo: the simulation handle (``SumoSimulation.sumo``), libsumo or a traci connection.
+        n_slots: vehicles of the episode; ``slots`` index them.
+    """
+
+    def __init__(self, sumo, n_slots: int) -> None:
+        vehicle = sumo.vehicle
+        self._get_ids = vehicle.getIDList
+        self._get_acceleration = vehicle.getAcceleration
+        if getattr(sumo, "__name__", "") == "libsumo":
+            from libsumo import _libsumo as flat
+
+            self._getters = (flat.vehicle_getPosition, flat.vehicle_getSpeed, flat.vehicle_getAngle,
+                             flat.vehicle_getSignals)
+        else:
+            self._getters = (vehicle.getPosition, vehicle.getSpeed, vehicle.getAngle, vehicle.getSignals)
+        self._last_speed = np.full(n_slots, np.nan)
+
+    def ids(self) -> tuple[str, ...]:
+        return self._get_ids()
+
+    def read(self, ids: Sequence[str], slots: np.ndarray) -> np.ndarray:
+        position, speed, angle, signals = self._getters
+        state = np.array([(*position(v), speed(v), angle(v), 0.0, signals(v)) for v in ids],
+                         dtype=float).reshape(len(ids), 6)
+        if _derive_acceleration(slots, state, self._last_speed, STEP_LENGTH_S):
+            for row in np.flatnonzero(np.isnan(state[:, 4])).tolist():
+                state[row, 4] = self._get_acceleration(ids[row])
+        return state
+
+
+@njit(cache=True)
+def _derive_acceleration(slots, state, last_speed, step_s):
+    """Fill state[:, 4] from each slot's previous speed and store this step's speeds; True if
+    some row had none (its acceleration is left NaN, to be read)."""
+    missing = False
+    for i in range(len(slots)):
+        previous = last_speed[slots[i]]
+        if math.isnan(previous):
+            state[i, 4] = np.nan
+            missing = True
+        else:
+            state[i, 4] = (state[i, 2] - previous) / step_s
+    last_speed[:] = np.nan
+    for i in range(len(slots)):
+        last_speed[slots[i]] = state[i, 2]
+    return missing

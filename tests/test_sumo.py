@@ -111,3 +111,26 @@ def test_sumo_seed_is_drawn_from_the_env_generator(make_env):
     assert env.sumo_seed != first
     command = env.sim.command(first)
     assert command[command.index("--seed") + 1] == str(first)
+
+
+def test_derived_acceleration_is_sumos_own(make_env):
+    """VehicleStates derives acceleration from consecutive speeds instead of reading it: the
+    same doubles as SUMO's getAcceleration, for every vehicle on every step (egos driven by
+    random actions, adversaries braking and honest drivers yielding included)."""
+    env = make_env(n_egos=2, sigma=0.3)
+    checked, braking = [], []
+
+    def compare(e):
+        vehicle = e.sim.sumo.vehicle
+        for row, v in enumerate(e._ids):
+            checked.append(e._state[row, 4] == vehicle.getAcceleration(v))
+            braking.append(e._state[row, 4] < -1.0)
+
+    env._step_listeners.append(compare)
+    actions = np.random.default_rng(1)
+    for seed in range(3):
+        env.reset(seed=seed)
+        while env.agents:
+            env.step({a: int(actions.integers(3)) for a in env.agents})
+    assert len(checked) > 3000 and all(checked)
+    assert any(braking)  # the comparison covered braking, not only cruising at 0 m/s^2
