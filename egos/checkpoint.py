@@ -34,6 +34,7 @@ from safetensors.torch import load_model, save_model
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.dqn.policies import DQNPolicy
 
+from egos import inference
 from egos.extractors import extractor_kwargs, extractor_meta
 
 FORMAT_VERSION = 1
@@ -204,6 +205,5 @@ def greedy_actions(policy: BasePolicy, observations: dict[str, np.ndarray]) -> d
     if not observations:
         return {}
     agents = list(observations)
-    with th.no_grad():
-        actions, _ = policy.predict(np.stack([observations[a] for a in agents]), deterministic=True)
+    actions = inference.greedy_actions(policy, np.stack([observations[a] for a in agents]))
     return {agent: int(action) for agent, action in zip(agents, actions)}

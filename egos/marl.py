@@ -33,6 +33,7 @@ from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
 from arena.splits import draw_training_seed
+from egos.inference import sample_actions
 from egos.threads import torch_threads
 
 
@@ -136,8 +137,7 @@ class ColumnCollector(EpisodeDriver):
                 self._new_episode()
             live = list(penv.agents)
             batch = np.stack([self._observations[a] for a in live])
-            with th.no_grad():
-                actions, values, log_probs = policy(obs_as_tensor(batch, device))
+            actions, values, log_probs = sample_actions(policy, obs_as_tensor(batch, device))
             actions = actions.cpu().numpy()
             new_obs, rewards, terminations, truncations, infos = penv.step(
                 {a: int(actions[i]) for i, a in enumerate(live)})

@@ -50,6 +50,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import functools
+import time
 from types import SimpleNamespace
 from typing import Any
 
@@ -284,29 +285,41 @@ def _drive_chunk(task) -> Demonstrations:
                           driver=driver)
 
 
+def outcome_rates(outcomes: dict, seeds: list[int], split: str) -> dict:
+    """Drive-test outcome rates from outcome counts (every ego of every episode on ``seeds``)."""
+    drives = sum(outcomes.values())
+    return {"drives": drives, "split": split, "seeds": [seeds[0], seeds[-1]],
+            **{f"{o}_rate": outcomes.get(o, 0) / drives for o in ("collision", "near_miss", "success", "timeout")}}
+
+
 def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, gamma: float,
-                   reward_scale: float = 1.0) -> tuple[dict, Demonstrations]:
+                   reward_scale: float = 1.0, tune_seeds: list[int] = ()) -> tuple[dict, Demonstrations]:
     """Clone ``teacher`` into the SB3 actor-critic ``policy`` on ``env`` per ``config``: teacher
     demonstrations, a fit, then ``dagger_rounds`` rounds of clone-driven, teacher-labelled episodes
     and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
     transitions, the teacher's outcomes, per DAgger round the clone's outcomes and its agreement
     with the teacher on the states it reached before the refit, and the last fit's losses and
-    agreement. With ``config.runtime.workers`` above 1 the workers build their own teacher from
+    agreement, and ``clone_s``, the seconds until the clone was made. With ``tune_seeds`` the teacher and the final clone (both greedy) also drive those
+    episodes, on the same workers, and ``tune`` holds their outcome rates. With
+    ``config.runtime.workers`` above 1 the workers build their own teacher from
     ``config.teacher``, so ``teacher`` must be that one."""
     rng = np.random.default_rng([seed, 1])  # the episodes' seeds, drawn in order whoever drives them
+    started = time.perf_counter()
     with contextlib.ExitStack() as stack:
         if config.runtime.workers > 1:
             workers = stack.enter_context(EpisodeWorkers(
                 config.runtime.workers, env.config, config.teacher, seed=seed, policy=policy,
                 gamma=gamma, reward_scale=reward_scale))
 
-            def collect(episodes, progress, dagger=False):
-                return workers.drive(episode_seeds(rng, episodes), progress=progress, driver=policy if dagger else None)
+            def drive(seeds, progress, dagger=False):
+                return workers.drive(seeds, progress=progress, driver=policy if dagger else None)
         else:
-            def collect(episodes, progress, dagger=False):
-                return drive_episodes(env, teacher, episode_seeds(rng, episodes), gamma=gamma,
-                                      reward_scale=reward_scale, progress=progress,
+            def drive(seeds, progress, dagger=False):
+                return drive_episodes(env, teacher, seeds, gamma=gamma, reward_scale=reward_scale, progress=progress,
                                       driver=greedy_driver(policy) if dagger else None)
+
+        def collect(episodes, progress, dagger=False):
+            return drive(episode_seeds(rng, episodes), progress, dagger)
 
         with tqdm(total=config.episodes, desc=f"demonstrations ({config.teacher})", unit="episode") as bar:
             demos = collect(config.episodes, bar)
@@ -319,7 +332,14 @@ def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, 
             rounds.append({"clone_outcomes": more.outcomes, "agreement_before": agreement(policy, more)})
             demos = demos + more
             stats = clone(policy, demos, config, seed=seed + round_index + 1, epochs=config.dagger_epochs)
-    return {"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats}, demos
+        clone_s = time.perf_counter() - started  # the clone is made; what follows only measures it
+        tune = {}
+        if tune_seeds:
+            with tqdm(total=2 * len(tune_seeds), desc="teacher and clone on tune seeds", unit="episode") as bar:
+                tune = {"teacher": outcome_rates(drive(list(tune_seeds), bar).outcomes, tune_seeds, "tune"),
+                        "clone": outcome_rates(drive(list(tune_seeds), bar, dagger=True).outcomes, tune_seeds, "tune")}
+    return ({"transitions": len(demos.actions), "teacher_outcomes": teacher_outcomes, "dagger": rounds, **stats,
+             "clone_s": round(clone_s, 1), "tune": tune}, demos)
 
 
 def clone(policy, demos: Demonstrations, config: WarmStartConfig, *, seed: int,

@@ -22,7 +22,6 @@ import argparse
 import json
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -30,10 +29,9 @@ import arena
 from arena.config import load_config_file
 from arena.splits import split_seeds
 from egos.checkpoint import save_checkpoint
-from egos.evaluate import run_drive_tests
 from egos.learner import make_learner, save_demonstrations
 from egos.policies import make_policy
-from egos.pretrain import WarmStartConfig, fit_to_teacher, greedy_driver
+from egos.pretrain import WarmStartConfig, fit_to_teacher
 from egos.threads import torch_threads
 from egos.train import start_run
 
@@ -41,15 +39,6 @@ from egos.train import start_run
 def load_warm_start_config(path: str | Path | None, overrides: dict | None = None) -> WarmStartConfig:
     """The config file (or the defaults) with ``overrides`` (``arena.config.load_config_file``)."""
     return load_config_file(WarmStartConfig, path, overrides)
-
-
-def tune_outcomes(env, driver, seeds: list[int]) -> dict:
-    """Outcome rates of ``driver`` (greedy) on ``seeds`` of the tune split."""
-    rows = run_drive_tests(env, driver, seeds, run="warm-start-tune")
-    outcomes = [r["outcome"] for r in rows]
-    return {"drives": len(rows), "split": "tune", "seeds": [seeds[0], seeds[-1]],
-            **{f"{o}_rate": outcomes.count(o) / len(rows) for o in ("collision", "near_miss", "success", "timeout")},
-            "mean_dt": float(np.mean([r["dt"] for r in rows]))}
 
 
 def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
@@ -64,19 +53,13 @@ def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_di
             model = make_learner(config.learner, env, seed=config.seed, layout=layout)
             policy = model.policy
             teacher = make_policy(config.teacher, env, np.random.default_rng(config.seed))
+            tune_seeds = split_seeds("tune", config.tune_episodes) if config.tune_episodes else []
             stats, demos = fit_to_teacher(policy, env, teacher, config, seed=config.seed, gamma=config.learner.gamma,
-                                          reward_scale=config.learner.ppo.reward_scale)
-            fitted_s = time.time() - started
-            tune = {}
-            if config.tune_episodes:
-                seeds = split_seeds("tune", config.tune_episodes)
-                teacher.name = config.teacher
-                tune = {"teacher": tune_outcomes(env, teacher, seeds),
-                        "clone": tune_outcomes(env, SimpleNamespace(name="clone", act=greedy_driver(policy).act), seeds)}
+                                          reward_scale=config.learner.ppo.reward_scale, tune_seeds=tune_seeds)
         finally:
             env.close()
-    summary = {"teacher": config.teacher, "episodes": config.episodes, **stats, "tune": tune,
-               "fit_s": round(fitted_s, 1), "wall_s": round(time.time() - started, 1)}
+    tune = stats["tune"]
+    summary = {"teacher": config.teacher, "episodes": config.episodes, **stats, "wall_s": round(time.time() - started, 1)}
 
     def attach(folder: Path) -> dict:
         if not config.store_demonstrations:

@@ -450,10 +450,12 @@ def test_episode_workers_give_the_warm_start_this_process_gives(make_env):
                            policy_kwargs={"share_features_extractor": False}).policy
         config = fit_config(teacher="cam_trusting", episodes=3, epochs=10, learning_rate=0.03, dagger_rounds=1,
                             dagger_episodes=3, dagger_epochs=1, runtime={"fit_threads": 1, "workers": workers})
-        stats, demos = fit_to_teacher(policy, env, teacher, config, seed=4, gamma=0.99, reward_scale=0.01)
+        stats, demos = fit_to_teacher(policy, env, teacher, config, seed=4, gamma=0.99, reward_scale=0.01,
+                                      tune_seeds=[100_000, 100_001])
+        assert stats.pop("clone_s") > 0  # wall time: the one figure that may differ
         results.append((stats, demos, {k: v.clone() for k, v in policy.state_dict().items()}))
     (serial, serial_demos, serial_weights), (parallel, parallel_demos, parallel_weights) = results
-    assert serial == parallel and serial["dagger"][0]["clone_outcomes"]
+    assert serial == parallel and serial["dagger"][0]["clone_outcomes"] and serial["tune"]["clone"]["drives"] == 4
     for field in ("observations", "actions", "returns"):
         assert np.array_equal(getattr(serial_demos, field), getattr(parallel_demos, field)), field
     assert all(th.equal(serial_weights[k], parallel_weights[k]) for k in serial_weights)

@@ -1,0 +1,121 @@
+"""A trainer nobody here wrote learns on the env: SuperSuit's PettingZoo-to-SB3 path, SB3's PPO
+at its defaults, against a uniformly random policy measured in the same run (issue 18, item 7).
+
+    python benchmarks/supersuit_sb3.py [--steps 100000] [--seeds 0 1 2] [--episodes 100]
+                                       [--paper-reward] [--json]
+
+For each training seed: ``arena.parallel_env(**RECOMMENDED)`` (the settings of the README's
+*Using the env*; ``--paper-reward`` keeps eq. 4's default reward instead), wrapped the way
+PettingZoo's SB3 tutorial does it (``black_death_v3`` for egos that finish at different times,
+``pettingzoo_env_to_vec_env_v1``, ``concat_vec_envs_v1(base_class="stable_baselines3")``), then
+``PPO("MlpPolicy", env, seed=seed)`` with every other setting at SB3's default, for ``--steps``
+agent steps. The env's episodes are seeded: its generator is reset with the training seed's own
+seed before SB3 takes it, and every later reset continues that generator, so a run repeats.
+
+Then the trained policy (greedy) and a uniformly random policy (its own seeded generator) drive
+the same ``--episodes`` episodes of the test split (``arena.splits``). The figure is each
+policy's mean episode return per ego (the sum of the env's rewards over an ego's drive), and
+the paired difference (trained minus random, per episode, summed over its egos) with a 95 %
+interval. ``--json`` prints one JSON object.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+import arena
+from arena.splits import split_seeds
+from arena.stats import mean_interval
+
+# The README's recommended settings ("Using the env"): the ego frame with the heading, signal
+# and present fields, and a reward in which a crash costs far more than waiting (eq. 4's default
+# charges -1 per 0.5 s decision, so a 60 s wait costs more than a crash and a learner that waits
+# is punished for it).
+RECOMMENDED = {
+    "observation": {"frame": "ego", "position_scale_m": 50.0, "extra_fields": ["heading", "signals", "present"]},
+    "reward": {"collision": -1000.0, "step": -0.1, "near_miss": -20.0, "near_miss_event": -100.0},
+}
+
+
+def make_env(paper_reward: bool):
+    settings = dict(RECOMMENDED)
+    if paper_reward:
+        settings.pop("reward")
+    return arena.parallel_env(n_egos=2, **settings)
+
+
+def train(seed: int, steps: int, paper_reward: bool):
+    import supersuit as ss
+    from stable_baselines3 import PPO
+
+    env = make_env(paper_reward)
+    env.reset(seed=seed)  # seeds the env's generator; SB3's resets continue it
+    vec = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(ss.black_death_v3(env)), 1, num_cpus=0,
+                                base_class="stable_baselines3")
+    model = PPO("MlpPolicy", vec, seed=seed, verbose=0)
+    model.learn(total_timesteps=steps)
+    vec.close()
+    return model
+
+
+def episode_returns(env, act, seeds: list[int]) -> np.ndarray:
+    """(episodes, egos) returns of ``act(agent, observation) -> action`` on ``seeds``."""
+    out = np.zeros((len(seeds), len(env.possible_agents)))
+    column = {a: k for k, a in enumerate(env.possible_agents)}
+    for row, seed in enumerate(seeds):
+        observations, _ = env.reset(seed=seed)
+        while env.agents:
+            observations, rewards, _, _, _ = env.step({a: act(a, observations[a]) for a in env.agents})
+            for agent, reward in rewards.items():
+                out[row, column[agent]] += reward
+    return out
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=100_000, help="agent steps of training per seed")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds")
+    parser.add_argument("--episodes", type=int, default=100, help="test-split episodes for each policy")
+    parser.add_argument("--paper-reward", action="store_true", help="eq. 4's default reward instead of the README's")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    seeds = split_seeds("test", args.episodes)
+    env = make_env(args.paper_reward)
+    random_rng = np.random.default_rng(12345)
+    random = episode_returns(env, lambda agent, obs: int(random_rng.integers(3)), seeds)
+    env.close()
+    runs = []
+    for seed in args.seeds:
+        started = time.perf_counter()
+        model = train(seed, args.steps, args.paper_reward)
+        train_s = time.perf_counter() - started
+        env = make_env(args.paper_reward)
+        trained = episode_returns(env, lambda agent, obs: int(model.predict(obs, deterministic=True)[0]), seeds)
+        env.close()
+        difference = dict(zip(("mean", "low", "high"), mean_interval((trained - random).sum(axis=1))))
+        runs.append({"seed": seed, "train_s": round(train_s, 1), "trained_mean_return": float(trained.mean()),
+                     "random_mean_return": float(random.mean()),
+                     "paired_difference_per_episode": difference,
+                     "beats_random": bool(trained.mean() > random.mean())})
+    result = {"steps": args.steps, "episodes": args.episodes, "split": "test", "seeds_of_episodes": [seeds[0], seeds[-1]],
+              "reward": "paper (eq. 4)" if args.paper_reward else RECOMMENDED["reward"], "runs": runs,
+              "beats_random": sum(r["beats_random"] for r in runs)}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"SuperSuit + SB3 PPO (defaults), {args.steps} agent steps, {args.episodes} test episodes, "
+              f"reward {result['reward']}")
+        print(f"uniformly random policy: mean episode return per ego {random.mean():9.2f}")
+        for r in runs:
+            d = r["paired_difference_per_episode"]
+            print(f"seed {r['seed']}: trained {r['trained_mean_return']:9.2f}  paired difference per episode "
+                  f"{d['mean']:+.1f} [{d['low']:+.1f}, {d['high']:+.1f}]  ({r['train_s']:.0f} s of training)")
+        print(f"beats random: {result['beats_random']} of {len(runs)} seeds")
+    return result
+
+
+if __name__ == "__main__":
+    main()
