@@ -102,7 +102,7 @@ def main(argv=None) -> dict:
         print(f"env                       {result['env_steps_per_s']:.0f} env steps/s "
               f"({result['env_sumo_steps_per_s']:.0f} SUMO steps/s)")
         print(f"raw libsumo loop          {result['raw_steps_per_s']:.0f} SUMO steps/s")
-        print(f"cost ratio (env / raw)    {result['cost_ratio']:.2f}  (target <= 3, stretch <= 1.5)")
+        print(f"cost ratio (env / raw)    {result['cost_ratio']:.2f}  (target <= 2.0, stretch <= 1.5)")
         print(f"simulated s per wall s    {result['sim_s_per_wall_s']:.0f}")
     return result
 

@@ -8,9 +8,11 @@ For each training seed: ``arena.parallel_env(**RECOMMENDED)`` (the settings of t
 *Using the env*; ``--paper-reward`` keeps eq. 4's default reward instead), wrapped the way
 PettingZoo's SB3 tutorial does it (``black_death_v3`` for egos that finish at different times,
 ``pettingzoo_env_to_vec_env_v1``, ``concat_vec_envs_v1(base_class="stable_baselines3")``), then
-``PPO("MlpPolicy", env, seed=seed)`` with every other setting at SB3's default, for ``--steps``
-agent steps. The env's episodes are seeded: its generator is reset with the training seed's own
-seed before SB3 takes it, and every later reset continues that generator, so a run repeats.
+``PPO("MlpPolicy", env)`` with every setting at SB3's default, for ``--steps`` agent steps.
+Seeded: SB3's ``set_random_seed(seed)`` before the model is built (``PPO(seed=...)`` calls the
+vector env's ``seed()``, which SuperSuit's ``ConcatVecEnv`` lacks), and the env's generator is
+reset with the training seed before SB3 takes it; every later reset continues that generator,
+so a run repeats.
 
 Then the trained policy (greedy) and a uniformly random policy (its own seeded generator) drive
 the same ``--episodes`` episodes of the test split (``arena.splits``). The figure is each
@@ -25,6 +27,7 @@ import json
 import time
 
 import numpy as np
+from pettingzoo.utils import BaseParallelWrapper
 
 import arena
 from arena.splits import split_seeds
@@ -40,6 +43,20 @@ RECOMMENDED = {
 }
 
 
+class SeededFirstReset(BaseParallelWrapper):
+    """The wrapped env's first reset gets ``seed`` (SuperSuit's vector envs reset without one)."""
+
+    def __init__(self, env, seed: int) -> None:
+        super().__init__(env)
+        self._first_seed = seed
+
+    def reset(self, seed=None, options=None):
+        if seed is None and self._first_seed is not None:
+            seed = self._first_seed
+        self._first_seed = None
+        return self.env.reset(seed=seed, options=options)
+
+
 def make_env(paper_reward: bool):
     settings = dict(RECOMMENDED)
     if paper_reward:
@@ -50,14 +67,19 @@ def make_env(paper_reward: bool):
 def train(seed: int, steps: int, paper_reward: bool):
     import supersuit as ss
     from stable_baselines3 import PPO
+    from stable_baselines3.common.utils import set_random_seed
 
-    env = make_env(paper_reward)
-    env.reset(seed=seed)  # seeds the env's generator; SB3's resets continue it
+    # concat_vec_envs_v1 drives a pickled copy of the env it is given, so the seed travels with
+    # the env: its first reset uses it, and every later (unseeded) reset continues that generator
+    env = SeededFirstReset(make_env(paper_reward), seed)
     vec = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(ss.black_death_v3(env)), 1, num_cpus=0,
                                 base_class="stable_baselines3")
-    model = PPO("MlpPolicy", vec, seed=seed, verbose=0)
+    # PPO(seed=...) would call vec.seed(), which SuperSuit's ConcatVecEnv does not have: seed
+    # torch, numpy and random the way SB3 does (the env is seeded through its first reset)
+    set_random_seed(seed)
+    model = PPO("MlpPolicy", vec, verbose=0)
     model.learn(total_timesteps=steps)
-    vec.close()
+    vec.close()  # closes the copy's SUMO (libsumo is one simulation per process)
     return model
 
 

@@ -2,21 +2,33 @@
 
     python benchmarks/training_throughput.py [--steps 20000] [--json]
 
-Measures agent steps per second (one per ego per decision, 2 egos, default scenario) of
-(1) the env alone driven by random actions, the baseline, and (2) ``egos.marl.SharedPPO``
-learning (rollouts with batched policy inference plus PPO updates, default PPO settings), and
-prints both and their ratio. ``--json`` prints one JSON object.
+Measures agent steps per second (one per ego per decision, 2 egos) of
+
+1. the env alone driven by random actions (the baseline), on the default scenario and on the
+   fine-tune config's env (the ego frame with extra fields and the shaped reward);
+2. plain PPO: ``egos.marl.SharedPPO`` learning with its default settings (n_steps 512, batch
+   256, 5 epochs, SB3's 64x64 MLP) on the default scenario;
+3. PPO with the cloning loss: ``configs/fine_tune.json``'s learner (slot-set encoders, 256x256
+   heads, 10 epochs of batch 512 on 2 update threads, the cloning loss with teacher D labelling
+   every rollout state), started from ``zoo/teacher_d_clone`` without the critic warm-up and
+   without stored demonstrations (the zoo keeps none), on that config's env;
+
+each learner after a warm-up of two rollouts and updates, and prints each learner's ratio to
+the bare env of its own env settings. ``--json`` prints one JSON object.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
 import arena
 from egos.marl import SharedPPO
+
+ROOT = Path(__file__).parent.parent
 
 
 def env_only(env, steps: int) -> float:
@@ -34,10 +46,36 @@ def env_only(env, steps: int) -> float:
 
 def ppo(env, steps: int) -> float:
     model = SharedPPO(env, n_steps=512, batch_size=256, n_epochs=5, seed=0)
-    model.learn(total_timesteps=512 * 2)  # warm-up: imports, kernels, first update
+    return learning_rate(model, 512 * 2, steps)
+
+
+def learning_rate(model, warm_up: int, steps: int) -> float:
+    model.learn(total_timesteps=warm_up)  # imports, kernels, first updates
     start, before = time.perf_counter(), model.num_timesteps
     model.learn(total_timesteps=steps, reset_num_timesteps=False)
     return (model.num_timesteps - before) / (time.perf_counter() - start)
+
+
+def ppo_with_cloning(steps: int) -> tuple[float, float]:
+    """(bare env, learner) agent steps/s on configs/fine_tune.json's env."""
+    from egos.learner import make_learner
+    from egos.threads import torch_threads
+    from egos.train import load_config, make_teacher
+
+    config = load_config(ROOT / "configs" / "fine_tune.json", {
+        "learner.init": str(ROOT / "zoo" / "teacher_d_clone"), "learner.ppo.critic_warmup_steps": 0,
+        "learner.cloning.demonstrations": False})
+    env = arena.parallel_env(config=config.env)
+    try:
+        with torch_threads(1):
+            env_only(env, 2_000)
+            baseline = env_only(env, steps)
+            model = make_learner(config.learner, env, seed=0, layout=env.layout.describe(), runtime=config.runtime,
+                                 teacher=make_teacher(config.learner.cloning.teacher, env))
+            learning = learning_rate(model, 2 * 2 * config.learner.ppo.n_steps, steps)
+    finally:
+        env.close()
+    return baseline, learning
 
 
 def main(argv=None) -> dict:
@@ -45,20 +83,27 @@ def main(argv=None) -> dict:
     parser.add_argument("--steps", type=int, default=20_000, help="agent steps for each measurement")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    from egos.threads import torch_threads
+
     env = arena.parallel_env(n_egos=2)
     try:
-        env_only(env, 2_000)  # warm-up
-        baseline = env_only(env, args.steps)
-        learning = ppo(env, args.steps)
+        with torch_threads(1):  # as egos.train drives (its updates take runtime.update_threads)
+            env_only(env, 2_000)  # warm-up
+            baseline = env_only(env, args.steps)
+            learning = ppo(env, args.steps)
     finally:
         env.close()
-    result = {"env_agent_steps_per_s": baseline, "ppo_agent_steps_per_s": learning, "ppo_over_env": learning / baseline}
+    cloning_env, cloning = ppo_with_cloning(args.steps)
+    result = {"env_agent_steps_per_s": baseline, "ppo_agent_steps_per_s": learning, "ppo_over_env": learning / baseline,
+              "fine_tune_env_agent_steps_per_s": cloning_env, "ppo_cloning_agent_steps_per_s": cloning,
+              "ppo_cloning_over_env": cloning / cloning_env}
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"env alone (random actions)   {baseline:8.0f} agent steps/s")
-        print(f"SharedPPO learning           {learning:8.0f} agent steps/s")
-        print(f"ratio (learning / env)       {learning / baseline:8.2f}")
+        print(f"default env alone (random actions)       {baseline:8.0f} agent steps/s")
+        print(f"plain SharedPPO learning                 {learning:8.0f} agent steps/s   ratio {learning / baseline:.2f}")
+        print(f"fine-tune env alone (random actions)     {cloning_env:8.0f} agent steps/s")
+        print(f"PPO with the cloning loss learning       {cloning:8.0f} agent steps/s   ratio {cloning / cloning_env:.2f}")
     return result
 
 
