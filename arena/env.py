@@ -512,7 +512,7 @@ class IntersectionEnv(ParallelEnv):
                 continue
             active_rows.append((track, row))
         if active_rows and len(ids) > 1:
-            self._update_closeness(active_rows, ids, state)
+            self._update_closeness(active_rows, state)
 
     def _watch_attackers(self, ids, state: np.ndarray, now: float) -> None:
         """Insertion, zone entry and exit, and closest approach to an ego of every attacker."""
@@ -568,7 +568,7 @@ class IntersectionEnv(ParallelEnv):
         truncations[agent] = track.outcome == "timeout"
         infos[agent] = attacker_final_info(track) if track.outcome is not None else {"role": "attacker"}
 
-    def _update_closeness(self, active_rows, ids, state: np.ndarray) -> None:
+    def _update_closeness(self, active_rows, state: np.ndarray) -> None:
         """Ground-truth minimum gap and TTC of each active ego against every other vehicle.
 
         Exact pairs (see ``arena.geometry.closeness``) enter the per-vehicle minima that the
