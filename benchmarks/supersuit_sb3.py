@@ -4,9 +4,9 @@ at its defaults, against a uniformly random policy measured in the same run (iss
     python benchmarks/supersuit_sb3.py [--steps 100000] [--seeds 0 1 2] [--episodes 100]
                                        [--paper-reward] [--json]
 
-For each training seed: ``arena.parallel_env(**RECOMMENDED)`` (the settings of the README's
-*Using the env*; ``--paper-reward`` keeps eq. 4's default reward instead), wrapped the way
-PettingZoo's SB3 tutorial does it (``black_death_v3`` for egos that finish at different times,
+For each training seed: ``arena.parallel_env(**RECOMMENDED)`` (the env section of
+``configs/warm_start.json``, the settings the README's *The env* recommends; ``--paper-reward``
+keeps eq. 4's default reward instead), wrapped the way PettingZoo's SB3 tutorial does it (``black_death_v3`` for egos that finish at different times,
 ``pettingzoo_env_to_vec_env_v1``, ``concat_vec_envs_v1(base_class="stable_baselines3")``), then
 ``PPO("MlpPolicy", env)`` with every setting at SB3's default, for ``--steps`` agent steps.
 Seeded: SB3's ``set_random_seed(seed)`` before the model is built (``PPO(seed=...)`` calls the
@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 from pettingzoo.utils import BaseParallelWrapper
@@ -33,14 +34,11 @@ import arena
 from arena.splits import split_seeds
 from arena.stats import mean_interval
 
-# The README's recommended settings ("Using the env"): the ego frame with the heading, signal
-# and present fields, and a reward in which a crash costs far more than waiting (eq. 4's default
-# charges -1 per 0.5 s decision, so a 60 s wait costs more than a crash and a learner that waits
-# is punished for it).
-RECOMMENDED = {
-    "observation": {"frame": "ego", "position_scale_m": 50.0, "extra_fields": ["heading", "signals", "present"]},
-    "reward": {"collision": -1000.0, "step": -0.1, "near_miss": -20.0, "near_miss_event": -100.0},
-}
+# The README's recommended settings are the env section every config here trains with: the ego
+# frame with the heading, signal and present fields, and a reward in which a crash costs far more
+# than waiting (eq. 4's default charges -1 per 0.5 s decision, so a 60 s wait costs more than a
+# crash and a learner that waits is punished for it).
+RECOMMENDED = json.loads((Path(__file__).parent.parent / "configs" / "warm_start.json").read_text())["env"]
 
 
 class SeededFirstReset(BaseParallelWrapper):
@@ -61,7 +59,7 @@ def make_env(paper_reward: bool):
     settings = dict(RECOMMENDED)
     if paper_reward:
         settings.pop("reward")
-    return arena.parallel_env(n_egos=2, **settings)
+    return arena.parallel_env(**settings)
 
 
 def train(seed: int, steps: int, paper_reward: bool):

@@ -299,10 +299,10 @@ def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, 
     and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
     transitions, the teacher's outcomes, per DAgger round the clone's outcomes and its agreement
     with the teacher on the states it reached before the refit, and the last fit's losses and
-    agreement, and ``clone_s``, the seconds until the clone was made. With ``tune_seeds`` the teacher and the final clone (both greedy) also drive those
-    episodes, on the same workers, and ``tune`` holds their outcome rates. With
-    ``config.runtime.workers`` above 1 the workers build their own teacher from
-    ``config.teacher``, so ``teacher`` must be that one."""
+    agreement, and ``clone_s``, the seconds until the clone was made. With ``tune_seeds`` the
+    teacher and the final clone (both greedy) also drive those episodes, on the same workers,
+    and ``tune`` holds their outcome rates. With ``config.runtime.workers`` above 1 the workers
+    build their own teacher from ``config.teacher``, so ``teacher`` must be that one."""
     rng = np.random.default_rng([seed, 1])  # the episodes' seeds, drawn in order whoever drives them
     started = time.perf_counter()
     with contextlib.ExitStack() as stack:
