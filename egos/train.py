@@ -43,6 +43,10 @@ class TrainConfig:
     """Agent steps (one per ego per decision) to learn from."""
     checkpoint_every: int = 5_000
     """Agent steps between checkpoints (there is always one at the end)."""
+    wall_budget_s: float | None = None
+    """Stop learning once this many seconds [s] have passed since the run started, even if the
+    ``budget`` is not spent (for "the best ego in 30 minutes"); the last checkpoint is then saved
+    at the step it stopped on. Unlike ``budget`` it depends on the machine's speed."""
     env: EnvConfig = EnvConfig()
     learner: LearnerConfig = LearnerConfig()
     """The learner (``egos.learner``): the same section means the same learner in the league."""
@@ -52,6 +56,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         _require(self.budget > 0, "budget", f"must be positive, got {self.budget}")
         _require(self.checkpoint_every > 0, "checkpoint_every", f"must be positive, got {self.checkpoint_every}")
+        _require(self.wall_budget_s is None or self.wall_budget_s > 0, "wall_budget_s",
+                 f"must be positive seconds or null, got {self.wall_budget_s}")
         refuse_unsupported("runtime", self.runtime, {
             "workers": "it drives in this process; worker processes are the league's and the warm start's",
             "ray_address": "it runs no Ray workers", "fit_threads": "it makes no warm-start fits (egos.warm_start)"},
@@ -64,12 +70,13 @@ def load_config(path: str | Path | None, overrides: dict) -> TrainConfig:
 
 
 class TrainingProgress(BaseCallback):
-    """A progress bar (agent steps, rate, ETA) and checkpoints every ``every`` agent steps."""
+    """A progress bar (agent steps, rate, ETA), checkpoints every ``every`` agent steps, and a stop
+    at ``deadline`` (``time.time()`` seconds, or None for none)."""
 
-    def __init__(self, total: int, every: int, save) -> None:
+    def __init__(self, total: int, every: int, save, deadline: float | None = None) -> None:
         super().__init__()
         self.bar = tqdm(total=total, desc="training", unit="step")
-        self.every, self.save = every, save
+        self.every, self.save, self.deadline = every, save, deadline
         self.next_save = every
 
     def _on_step(self) -> bool:
@@ -77,7 +84,7 @@ class TrainingProgress(BaseCallback):
         if self.model.num_timesteps >= self.next_save:
             self.save(self.model.num_timesteps)
             self.next_save += self.every
-        return True
+        return self.deadline is None or time.time() < self.deadline
 
     def _on_training_end(self) -> None:
         self.bar.close()
@@ -142,8 +149,9 @@ def _learn(config: TrainConfig, env, run_dir: Path, resolved: dict, started: flo
 
     if learner.init is not None:
         save(0)  # the start (e.g. a warm start's clone) before the learner touches it
-    model.learn(total_timesteps=config.budget, callback=TrainingProgress(config.budget, config.checkpoint_every, save),
-                tb_log_name=learner.algorithm)
+    deadline = None if config.wall_budget_s is None else started + config.wall_budget_s
+    model.learn(total_timesteps=config.budget, tb_log_name=learner.algorithm,
+                callback=TrainingProgress(config.budget, config.checkpoint_every, save, deadline))
     save(model.num_timesteps)
 
 

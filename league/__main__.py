@@ -4,13 +4,16 @@
     python -m league train --resume RUN_DIR
     python -m league pit --ego CKPT|scripted:NAME --attacker CKPT|scripted:NAME --episodes N [--sigma S]
                          [--split test|tune] [--offset 0] [--results runs/pit/records]
+    python -m league exploit --ego CKPT|scripted:NAME [--config configs/exploit.json] [--steps N] [--episodes N]
+                             [--seed S] [--run-dir DIR] [--workers 2]
     python -m league status RUN_DIR
 
 ``train`` runs a league (``league.run``) in a new run directory, or continues one after a kill
 from its last committed phase. ``pit`` drives one ego against one attacker and prints attack
 success, collision, near-miss and success rates and mean DT with 95 % intervals (clustered by
 episode, ``arena.stats``) on the seeds of one split (default test, ``arena.splits``), appending
-the drives to a results store. ``status`` prints a run's players, ratings and payoff table.
+the drives to a results store. ``exploit`` trains a fresh attacker against one frozen ego and
+reports its attack success beside one scripted adversary's, paired (``league.exploit``). ``status`` prints a run's players, ratings and payoff table.
 """
 from __future__ import annotations
 
@@ -19,13 +22,13 @@ import sys
 import time
 from pathlib import Path
 
-from arena.config import ConfigError, EnvConfig, config_from_dict, read_config_file
+from arena.config import ConfigError, config_from_dict, read_config_file
 from arena.records import interval_text, write_records
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from arena.stats import mean_interval, rate_interval
-from egos.checkpoint import CheckpointError, read_meta
-from league.config import LEAGUE_OBSERVATION, LeagueConfig
-from league.matches import LEAGUE_COLUMNS, check_spec, play_match
+from egos.checkpoint import CheckpointError
+from league.config import LeagueConfig
+from league.matches import LEAGUE_COLUMNS, check_spec, match_base_env, play_match
 from league.players import scripted_name
 from league.store import LeagueStore, StoreError
 from league.status import status_text
@@ -67,15 +70,6 @@ def _train(args) -> Path:
     return run_dir
 
 
-def _pit_env(ego: str, attacker: str) -> EnvConfig:
-    """The base env: the observation layout of the checkpoint in the match (or the league's)."""
-    for spec in (ego, attacker):
-        if scripted_name(spec) is None:
-            observation = read_meta(spec)["config"]["env"]["observation"]
-            return config_from_dict(EnvConfig, {"observation": observation})
-    return EnvConfig(observation=LEAGUE_OBSERVATION)
-
-
 def _pit(args) -> Path:
     if args.episodes < 1:
         raise ValueError("--episodes: must be at least 1")
@@ -87,7 +81,7 @@ def _pit(args) -> Path:
     sigma = 0.3 if args.sigma is None else args.sigma
     if not 0.0 <= sigma <= 1.0:
         raise ValueError(f"--sigma: the adversary share |M|/|N| must be in [0, 1], got {sigma}")
-    base = _pit_env(args.ego, args.attacker)
+    base = match_base_env(args.ego, args.attacker)
     seeds = split_seeds(args.split, args.episodes, args.offset)
     rows = play_match(args.ego, args.attacker, seeds, base_env=base, scripted_sigma=sigma,
                       run=f"pit-{time.strftime('%Y%m%d-%H%M%S')}")
@@ -105,6 +99,24 @@ def _pit(args) -> Path:
     print(f"  {'mean DT':<15} {interval_text(*mean_interval([r['dt'] for r in rows], episodes))}")
     print(f"records appended to {Path(args.results).resolve()} ({part.name})")
     return part
+
+
+def _exploit(args) -> dict:
+    from league.exploit import exploitability, load_exploit_config, summary_text
+    from league.rollouts import open_pool
+
+    config = load_exploit_config(args.config, {"attacker_steps": args.steps, "episodes": args.episodes,
+                                               "seed": args.seed, "split": args.split, "runtime.workers": args.workers})
+    run_dir = Path(args.run_dir) if args.run_dir else Path(args.out) / f"exploit-{time.strftime('%Y%m%d-%H%M%S')}"
+    pool = open_pool(config)
+    try:
+        summary = exploitability(args.ego, config, run_dir, pool=pool)
+    finally:
+        if pool is not None:
+            pool.close()
+    print(summary_text(summary))
+    print(f"run folder: {run_dir.resolve()}  (exploit.json, records/, attacker/)")
+    return summary
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -128,6 +140,16 @@ def main(argv: list[str] | None = None) -> None:
                      help="seed split (arena.splits): tune for choosing, test (default) for reporting")
     pit.add_argument("--offset", type=int, default=0, help="first seed's offset in the split")
     pit.add_argument("--results", default="runs/pit/records", help="results store the drives are appended to")
+    exploit = commands.add_parser("exploit", help="train a fresh attacker against one frozen ego and measure it")
+    exploit.add_argument("--ego", required=True, help="checkpoint folder (e.g. zoo/teacher_d_clone) or scripted:NAME")
+    exploit.add_argument("--config", help="JSON file of ExploitConfig fields (configs/exploit.json)")
+    exploit.add_argument("--steps", type=int, help="the attacker's budget [agent steps] (attacker_steps)")
+    exploit.add_argument("--episodes", type=int, help="evaluation episodes")
+    exploit.add_argument("--seed", type=int)
+    exploit.add_argument("--split", choices=EVALUATION_SPLITS, help="evaluation seeds (default test)")
+    exploit.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
+    exploit.add_argument("--out", default="runs", help="parent of a new exploit-<time> folder")
+    exploit.add_argument("--run-dir", help="this folder instead")
     status = commands.add_parser("status", help="players, ratings and payoff of a run")
     status.add_argument("run_dir")
     args = parser.parse_args(argv)
@@ -136,6 +158,8 @@ def main(argv: list[str] | None = None) -> None:
             _train(args)
         elif args.command == "pit":
             _pit(args)
+        elif args.command == "exploit":
+            _exploit(args)
         else:
             print(status_text(args.run_dir))
     except (ConfigError, CheckpointError, StoreError, ValueError) as exc:

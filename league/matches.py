@@ -24,10 +24,11 @@ from pettingzoo import ParallelEnv
 
 import arena
 from arena import registry
-from arena.config import EnvConfig, config_to_dict
-from egos.checkpoint import CheckpointError, LearnedEgo
+from arena.config import EnvConfig, config_from_dict, config_to_dict
+from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
 from egos.policies import check_policy, make_policy
 from egos.evaluate import run_drive_tests
+from league.config import LEAGUE_OBSERVATION
 from league.players import scripted_name
 
 LEAGUE_COLUMNS = ("attacker", "attack_success", "phase")  # record columns a match adds
@@ -43,6 +44,16 @@ def match_settings(base_env: EnvConfig, attacker_spec: str, scripted_sigma: floa
         settings["sigma"] = scripted_sigma
         settings["adversaries"] = {**settings["adversaries"], "mix": {kind: 1.0}}
     return settings
+
+
+def match_base_env(*specs: str) -> EnvConfig:
+    """The base env of a match outside a league (``league pit``, ``league exploit``): the
+    observation layout of the first checkpoint among ``specs``, or the league's for scripted ones."""
+    for spec in specs:
+        if scripted_name(spec) is None:
+            observation = read_meta(spec)["config"]["env"]["observation"]
+            return config_from_dict(EnvConfig, {"observation": observation})
+    return EnvConfig(observation=LEAGUE_OBSERVATION)
 
 
 def check_spec(spec: str, role: str, root: str | Path = ".") -> None:

@@ -153,33 +153,14 @@ class League:
 
     def train(self, role: str, opponents: Opponents, steps: int, phase: int, snap: Player) -> None:
         c = self.config
-        learner = c.ego_learner if role == "ego" else c.attacker_learner
-        seed = phase_seed(c.seed, phase)
         previous = self.latest_snapshot(role)
-        view_args = dict(base_env=c.env, scripted_sigma=c.scripted_sigma, root=str(self.run_dir))
-        teacher = None
-        if learner.cloning.weight > 0 and learner.cloning.teacher is not None:
-            teacher_env = arena.parallel_env(config=c.env)  # for the map and layout only: no SUMO starts
-            teacher = make_policy(learner.cloning.teacher, teacher_env, np.random.default_rng(seed))
-            teacher_env.close()
-        # small MLPs drive on one thread (egos.train), leaving cores to the actors; scoped
-        with torch_threads(1), tqdm(total=steps, desc=f"phase {phase}: train {snap.name}", unit="step") as bar:
-            view = RoleView(role, opponents, seed=seed, **view_args)  # its SUMO starts only if it drives here
-            layout = view.layout
-            ray_args = {} if self.pool is None else dict(learner_class=RayPPO, pool=self.pool, opponents=opponents,
-                                                        view_args=view_args)
-            model = make_learner(learner, view, seed=seed, layout=layout, runtime=c.runtime,
-                                 tensorboard=self.run_dir / "tensorboard", role=role, teacher=teacher,
-                                 steps_before=snap.generation * steps,
-                                 weights_from=None if previous is None else self.run_dir / previous.spec, **ray_args)
-            try:
-                model.learn(total_timesteps=steps, callback=_Progress(bar), tb_log_name=snap.name)
-            finally:
-                view.close()
-        save_checkpoint(model.policy, self.run_dir / snap.spec, algorithm="ppo", observation_layout=layout,
-                        config=json.loads(json.dumps(config_to_dict(c))),
-                        extra={"role": role, "name": snap.name, "agent_steps": int(model.num_timesteps),
-                               "opponents": dataclasses.asdict(opponents)})
+        train_role(role, c.ego_learner if role == "ego" else c.attacker_learner, opponents, steps,
+                   seed=phase_seed(c.seed, phase), base_env=c.env, scripted_sigma=c.scripted_sigma,
+                   runtime=c.runtime, pool=self.pool, root=self.run_dir, checkpoint=self.run_dir / snap.spec,
+                   name=snap.name, config=json.loads(json.dumps(config_to_dict(c))),
+                   steps_before=snap.generation * steps,
+                   weights_from=None if previous is None else self.run_dir / previous.spec,
+                   desc=f"phase {phase}: train {snap.name}")
 
     def evaluate(self, snap: Player, phase: int) -> list[dict]:
         """The snapshot against every player of the other role, on the same seeds."""
@@ -213,3 +194,38 @@ class League:
 
 def _part_name(phase: int, ego: str, attacker: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", f"phase{phase:03d}-{ego}-vs-{attacker}")
+
+
+def train_role(role: str, learner, opponents: Opponents, steps: int, *, seed: int, base_env, scripted_sigma: float,
+               runtime, pool, root: str | Path, checkpoint: str | Path, name: str, config: dict,
+               steps_before: int = 0, weights_from: str | Path | None = None, desc: str | None = None) -> Path:
+    """Train ``role``'s ``learner`` (a ``LearnerConfig``) for ``steps`` agent steps against
+    ``opponents`` (each episode's opponent drawn from the mix) and save it as ``checkpoint``
+    (safe format, its meta naming ``name``, ``config`` and the opponents); returns the checkpoint.
+
+    The one training routine of a league phase and of an exploitability run (``league.exploit``):
+    built by ``egos.learner.make_learner`` (so a section means the same learner as in
+    ``egos.train``), started from ``weights_from`` or else the section's ``init``, rolled out on
+    ``pool``'s Ray actors when given. Opponent and checkpoint specs are relative to ``root``."""
+    teacher = None
+    if learner.cloning.weight > 0 and learner.cloning.teacher is not None:
+        teacher_env = arena.parallel_env(config=base_env)  # for the map and layout only: no SUMO starts
+        teacher = make_policy(learner.cloning.teacher, teacher_env, np.random.default_rng(seed))
+        teacher_env.close()
+    view_args = dict(base_env=base_env, scripted_sigma=scripted_sigma, root=str(root))
+    # small MLPs drive on one thread (egos.train), leaving cores to the actors; scoped
+    with torch_threads(1), tqdm(total=steps, desc=desc or f"train {name}", unit="step") as bar:
+        view = RoleView(role, opponents, seed=seed, **view_args)  # its SUMO starts only if it drives here
+        layout = view.layout
+        ray_args = {} if pool is None else dict(learner_class=RayPPO, pool=pool, opponents=opponents,
+                                                view_args=view_args)
+        model = make_learner(learner, view, seed=seed, layout=layout, runtime=runtime,
+                             tensorboard=Path(root) / "tensorboard", role=role, teacher=teacher,
+                             steps_before=steps_before, weights_from=weights_from, **ray_args)
+        try:
+            model.learn(total_timesteps=steps, callback=_Progress(bar), tb_log_name=name)
+        finally:
+            view.close()
+    return save_checkpoint(model.policy, checkpoint, algorithm="ppo", observation_layout=layout, config=config,
+                           extra={"role": role, "name": name, "agent_steps": int(model.num_timesteps),
+                                  "opponents": dataclasses.asdict(opponents)})

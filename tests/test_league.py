@@ -255,3 +255,45 @@ def test_match_settings_per_kind_of_attacker():
     scripted = match_settings(EnvConfig(), "scripted:passive_non_evident", 0.3)
     assert scripted["sigma"] == 0.3 and scripted["adversaries"]["mix"] == {"passive_non_evident": 1.0}
     assert match_settings(EnvConfig(), "scripted:none", 0.3)["sigma"] == 0.0
+
+
+# -- exploitability ------------------------------------------------------------------------------------------
+def test_exploit_trains_a_best_response_and_pairs_it_with_one_scripted_adversary(tiny_run, tmp_path, capsys):
+    """A tiny best response against a league snapshot: its checkpoint, records and summary agree,
+    the baseline drove exactly one adversary per episode, and league pit takes the attacker."""
+    run_dir = tmp_path / "exploit"
+    config = tmp_path / "exploit.json"
+    config.write_text(json.dumps({"attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}},
+                                  "runtime": {"workers": 0}}))
+    league_main(["exploit", "--ego", str(tiny_run / "checkpoints" / "ego@g0"), "--config", str(config),
+                 "--steps", "128", "--episodes", "3", "--split", "tune", "--run-dir", str(run_dir)])
+    out = capsys.readouterr().out
+    assert "best_response" in out and "learned - scripted (paired)" in out
+    summary = json.loads((run_dir / "exploit.json").read_text())
+    records = read_records(run_dir / "records")
+    assert set(records.attacker) == {"best_response", "scripted:active_evident"}
+    for name, figures in summary["attackers"].items():
+        mine = records[records.attacker == name]
+        assert figures["drives"] == len(mine) == 6 and figures["attack_success"] == mine.attack_success.mean()
+    assert set(records[records.attacker == "scripted:active_evident"].n_adversaries) == {1}
+    assert set(records.seed) == {100_000, 100_001, 100_002}
+    paired = summary["paired_learned_minus_scripted"]
+    assert paired["drives"] == 6 and math.isclose(paired["difference"], paired["rate_a"] - paired["rate_b"])
+    meta = json.loads((run_dir / "attacker" / "meta.json").read_text())
+    assert meta["role"] == "attacker" and meta["agent_steps"] >= 128
+    league_main(["pit", "--ego", str(tiny_run / "checkpoints" / "ego@g0"), "--attacker", str(run_dir / "attacker"),
+                 "--episodes", "1", "--results", str(tmp_path / "pit")])
+    assert len(read_records(tmp_path / "pit")) == 2
+
+
+def test_exploit_config_names_bad_fields(capsys):
+    from league.exploit import load_exploit_config
+
+    for overrides, message in (({"attacker_steps": 0}, "attacker_steps"), ({"split": "train"}, "split"),
+                               ({"attackers.count": 1}, "attackers.count"), ({"baseline_sigma": 0}, "baseline_sigma"),
+                               ({"attacker_learner.algorithm": "dqn"}, "attacker_learner.algorithm")):
+        with pytest.raises(ConfigError, match=message):
+            load_exploit_config(None, overrides)
+    with pytest.raises(SystemExit):
+        league_main(["exploit", "--ego", "scripted:nobody", "--steps", "1", "--workers", "0"])
+    assert "unknown scripted player" in capsys.readouterr().err
