@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import time
 import pickle
 from pathlib import Path
 
@@ -174,6 +175,22 @@ def test_train_config_rejects_unknown_keys_and_bad_values(tmp_path):
         config_from_dict(TrainConfig, {"ppo": {"n_steps": 64}})
     with pytest.raises(arena.ConfigError, match="runtime.workers: egos.train cannot use it"):
         load_config(None, {"runtime.workers": 2})
+    with pytest.raises(arena.ConfigError, match="wall_budget_s: must be positive"):
+        load_config(None, {"wall_budget_s": 0})
+
+
+def test_a_wall_budget_stops_learning_early_and_saves_where_it_stopped(tmp_path):
+    """wall_budget_s ends the run long before its agent-step budget; the last checkpoint is saved
+    at the step it stopped on and says how long the run took."""
+    config = load_config(None, {"budget": 1_000_000, "checkpoint_every": 1_000_000, "wall_budget_s": 3,
+                                "learner.ppo.n_steps": 64, "learner.ppo.batch_size": 64, "learner.ppo.n_epochs": 1})
+    started = time.time()
+    run_dir = train(config, tmp_path)
+    assert time.time() - started < 60
+    latest = json.loads((run_dir / "checkpoints" / "latest.json").read_text())
+    assert 0 < latest["agent_steps"] < 1_000_000
+    meta = json.loads((run_dir / "checkpoints" / latest["checkpoint"] / "meta.json").read_text())
+    assert meta["agent_steps"] == latest["agent_steps"] and meta["wall_s"] >= 3
 
 
 def test_tiny_dqn_run_gives_a_checkpoint_that_loads(tmp_path):
