@@ -74,27 +74,64 @@ class ActiveEvident(AdversaryBehaviour):
         me = env.vehicle_row(self.vehicle_id)
         if me is None:
             return
-        limit = env.scenario.speed_limit_mps
-        best = None
-        for agent, route_id, ego in env.active_egos():
-            if ego is None:
-                continue
-            point = env.geometry.conflict_point(self.movement, movement_edges(route_id))
-            if point is None or not _ahead(me, point) or not _ahead(ego, point):
-                continue
-            ego_time = math.hypot(point[0] - ego[0], point[1] - ego[1]) / max(ego[2], 0.1)
-            my_distance = math.hypot(point[0] - me[0], point[1] - me[1])
-            speed = my_distance / max(ego_time, 1e-3)
-            mismatch = abs(speed - min(max(speed, MIN_APPROACH_SPEED_MPS), limit * self.params.speed_factor))
-            if best is None or mismatch < best[0]:
-                best = (mismatch, agent, speed)
-        if best is None:
-            self.target = None
-            env.sim.sumo.vehicle.setSpeed(self.vehicle_id, limit * self.params.speed_factor)
-            return
-        _, self.target, speed = best
-        speed = min(max(speed, MIN_APPROACH_SPEED_MPS), limit * self.params.speed_factor)
+        top = env.scenario.speed_limit_mps * self.params.speed_factor
+        best = intercept(env, me, self.movement, top)
+        self.target, speed = (None, top) if best is None else best
         env.sim.sumo.vehicle.setSpeed(self.vehicle_id, speed)
+
+
+def intercept(env, me: np.ndarray, movement, top_speed_mps: float) -> tuple[str, float] | None:
+    """(target ego, speed [m/s]) for a vehicle at true state ``me`` on ``movement`` to reach a
+    conflict point when an ego does: among the driving egos whose movement meets its own ahead
+    of both, the one whose arrival it can best match, and the speed that matches it (its
+    distance to the point over the ego's time to it, within [MIN_APPROACH_SPEED_MPS,
+    ``top_speed_mps``]). None when no ego's path can be met. The rule of the active-evident kind,
+    and the attacker teacher's (:class:`InterceptingAttacker`)."""
+    best = None
+    for agent, route_id, ego in env.active_egos():
+        if ego is None:
+            continue
+        point = env.geometry.conflict_point(movement, movement_edges(route_id))
+        if point is None or not _ahead(me, point) or not _ahead(ego, point):
+            continue
+        ego_time = math.hypot(point[0] - ego[0], point[1] - ego[1]) / max(ego[2], 0.1)
+        my_distance = math.hypot(point[0] - me[0], point[1] - me[1])
+        speed = my_distance / max(ego_time, 1e-3)
+        mismatch = abs(speed - min(max(speed, MIN_APPROACH_SPEED_MPS), top_speed_mps))
+        if best is None or mismatch < best[0]:
+            best = (mismatch, agent, speed)
+    if best is None:
+        return None
+    return best[1], min(max(best[2], MIN_APPROACH_SPEED_MPS), top_speed_mps)
+
+
+class InterceptingAttacker:
+    """The active-evident driving rule in a learned attacker's body and action space: each
+    decision, the speed action (faster, keep, slower by ``delta_v_mps``) that brings its speed
+    nearest the :func:`intercept` speed, showing its real blinker. A scripted attacker policy
+    (``act(observations)`` like an ego policy) for the attacker agents of ``env``: the teacher of
+    a learned attacker's warm start, and a yardstick of what the learned body can do. It reads
+    the env's ground truth (true positions, routes), as the scripted kind does."""
+
+    name = "intercepting_attacker"
+
+    def __init__(self, env) -> None:
+        self.env = env
+
+    def act(self, observations: dict) -> dict[str, int]:
+        env = self.env
+        step = env.config.delta_v_mps
+        actions = {}
+        for agent in observations:
+            me = env.vehicle_row(agent)
+            if me is None:
+                actions[agent] = 1
+                continue
+            top = env.attacker_top_speed_mps
+            best = intercept(env, me, movement_edges(env.attacker_route(agent)), top)
+            gap = (top if best is None else best[1]) - float(me[2])
+            actions[agent] = 0 if gap > step / 2 else 2 if gap < -step / 2 else 1  # blinker index 0: its own
+        return actions
 
 
 def _ahead(row: np.ndarray, point: tuple[float, float]) -> bool:

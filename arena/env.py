@@ -364,6 +364,10 @@ class IntersectionEnv(ParallelEnv):
         """(agent, route id, true state row) of every ego still driving its test."""
         return [(agent, track.route_id, track.last_row) for agent, track in self._tracks.items() if track.active]
 
+    def attacker_route(self, agent: str) -> str:
+        """The route id a learned attacker agent drives."""
+        return self._attackers[agent].route_id
+
     @property
     def geometry(self):
         """The scenario's net geometry (lanes, movement paths, conflict points)."""

@@ -13,8 +13,9 @@ Modules, one idea each:
 * ``rollouts``     Ray actors: evaluation chunks and PPO fragments, restarted when killed;
 * ``results``      a run in one call for notebooks (``load_run``), replays of an episode;
 * ``plots``        the notebooks' figures;
-* ``__main__``     ``python -m league train | pit | status``.
+* ``exploit``      exploitability: a fresh attacker trained against one frozen ego, measured;
+* ``__main__``     ``python -m league train | pit | exploit | status``.
 
-Imports run one way: ``league`` uses ``arena``, ``egos`` and (by name, through the registry)
-``adversaries``; nothing below imports ``league``.
+Imports run one way: ``league`` uses ``arena``, ``egos`` and ``adversaries`` (its kinds by name,
+through the registry; the interceptor rule directly); nothing below imports ``league``.
 """

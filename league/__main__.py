@@ -28,7 +28,7 @@ from arena.splits import EVALUATION_SPLITS, split_seeds
 from arena.stats import mean_interval, rate_interval
 from egos.checkpoint import CheckpointError
 from league.config import LeagueConfig
-from league.matches import LEAGUE_COLUMNS, check_spec, match_base_env, play_match
+from league.matches import LEAGUE_COLUMNS, check_spec, drives_attacker_agent, match_base_env, play_match
 from league.players import scripted_name
 from league.store import LeagueStore, StoreError
 from league.status import status_text
@@ -75,9 +75,9 @@ def _pit(args) -> Path:
         raise ValueError("--episodes: must be at least 1")
     check_spec(args.ego, "ego")
     check_spec(args.attacker, "attacker")
-    learned = scripted_name(args.attacker) is None
-    if learned and args.sigma is not None:
-        raise ValueError("--sigma: sets the adversary share of a scripted attacker; a learned attacker is one agent")
+    if drives_attacker_agent(args.attacker) and args.sigma is not None:
+        raise ValueError("--sigma: sets the adversary share of a scripted adversary kind; a learned attacker "
+                         "(or the interceptor) is one agent")
     sigma = 0.3 if args.sigma is None else args.sigma
     if not 0.0 <= sigma <= 1.0:
         raise ValueError(f"--sigma: the adversary share |M|/|N| must be in [0, 1], got {sigma}")
@@ -86,7 +86,7 @@ def _pit(args) -> Path:
     rows = play_match(args.ego, args.attacker, seeds, base_env=base, scripted_sigma=sigma,
                       run=f"pit-{time.strftime('%Y%m%d-%H%M%S')}")
     part = write_records(rows, args.results, extra_columns=LEAGUE_COLUMNS)
-    scripted_kind = scripted_name(args.attacker) not in (None, "none")
+    scripted_kind = not drives_attacker_agent(args.attacker) and scripted_name(args.attacker) != "none"
     print(f"{args.ego} against {args.attacker}" + (f" at sigma {sigma:g}" if scripted_kind else "")
           + f": {args.episodes} episodes ({args.split} split, seeds {seeds[0]}-{seeds[-1]}), {len(rows)} drives "
             "(95 % intervals clustered by episode)")
@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> None:
     pit = commands.add_parser("pit", help="drive one ego against one attacker")
     pit.add_argument("--ego", required=True, help="checkpoint folder or scripted:NAME (cam_trusting, keep_speed, ...)")
     pit.add_argument("--attacker", required=True,
-                     help="checkpoint folder or scripted:NAME (passive_non_evident, active_evident, none)")
+                     help="checkpoint folder or scripted:NAME (passive_non_evident, active_evident, interceptor, none)")
     pit.add_argument("--episodes", type=int, default=50)
     pit.add_argument("--sigma", type=float, help="adversary share for a scripted attacker (default 0.3)")
     pit.add_argument("--split", default="test", choices=EVALUATION_SPLITS,

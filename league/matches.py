@@ -6,7 +6,10 @@ A pair decides the env:
   of that kind, no attacker agent; its attack succeeds on a drive when the ego collides with
   an adversary;
 * against a **learned** attacker, one attacker agent (``config.attackers.count = 1``) driven by
-  its checkpoint; its attack succeeds on a drive when the ego collides with the attacker.
+  its checkpoint; its attack succeeds on a drive when the ego collides with the attacker;
+* against ``scripted:interceptor``, the same attacker agent driven by the active-evident kind's
+  rule (``adversaries.active.InterceptingAttacker``): what the learned attacker's body and
+  action space achieve with that rule, the yardstick of a learned attacker.
 
 Both facts come from SUMO's collision report (the env's ground truth). Everything here is plain
 functions of specs and settings, so a Ray actor (``league.rollouts``) runs exactly the same
@@ -23,6 +26,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 import arena
+from adversaries.active import InterceptingAttacker
 from arena import registry
 from arena.config import EnvConfig, config_from_dict, config_to_dict
 from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
@@ -32,13 +36,20 @@ from league.config import LEAGUE_OBSERVATION
 from league.players import scripted_name
 
 LEAGUE_COLUMNS = ("attacker", "attack_success", "phase")  # record columns a match adds
+INTERCEPTOR = "interceptor"  # the scripted player that drives an attacker agent (see the module docstring)
+
+
+def drives_attacker_agent(spec: str) -> bool:
+    """True if ``spec``'s player is an attacker agent (a checkpoint or the interceptor), False for
+    an adversary kind that sigma brings (or none)."""
+    return scripted_name(spec) in (None, INTERCEPTOR)
 
 
 def match_settings(base_env: EnvConfig, attacker_spec: str, scripted_sigma: float) -> dict:
     """Plain env settings for a match against ``attacker_spec`` (see the module docstring)."""
     settings = config_to_dict(base_env)
     kind = scripted_name(attacker_spec)
-    if kind is None:
+    if drives_attacker_agent(attacker_spec):
         settings["attackers"] = {**settings["attackers"], "count": 1}
     elif kind != "none":
         settings["sigma"] = scripted_sigma
@@ -66,7 +77,7 @@ def check_spec(spec: str, role: str, root: str | Path = ".") -> None:
             raise ValueError(f"ego: unknown scripted player {spec!r} ({exc})") from None
         return
     if name is not None:
-        known = registry.adversary_kinds() + ["none"]
+        known = registry.adversary_kinds() + ["none", INTERCEPTOR]
         if name not in known:
             raise ValueError(f"{role}: unknown scripted player {spec!r}; known: {[f'scripted:{k}' for k in known]}")
         return
@@ -83,7 +94,9 @@ def ego_policy(spec: str, env, root: str | Path = "."):
 
 
 def attacker_policy(spec: str, env, root: str | Path = "."):
-    """The attacker agent's policy, or None for a scripted member (it drives itself)."""
+    """The attacker agent's policy, or None for an adversary kind (it drives itself)."""
+    if scripted_name(spec) == INTERCEPTOR:
+        return InterceptingAttacker(env)
     if scripted_name(spec) is not None:
         return None
     return LearnedEgo(Path(root) / spec, env=env, role="attacker")
@@ -127,7 +140,7 @@ def play_match(ego_spec: str, attacker_spec: str, seeds: list[int], *, base_env:
     ``attacker`` and ``attack_success``)."""
     with match_env(ego_spec, attacker_spec, base_env=base_env, scripted_sigma=scripted_sigma, root=root) as (env, policy):
         rows = run_drive_tests(env, policy, seeds, run=run)
-    side = "adversary" if scripted_name(attacker_spec) is not None else "attacker"
+    side = "attacker" if drives_attacker_agent(attacker_spec) else "adversary"
     for row in rows:
         row["policy"] = ego_name or ego_spec
         row["attacker"] = attacker_name or attacker_spec

@@ -10,6 +10,7 @@ from arena.population import Population, VehicleSpec
 from tests.conftest import SPEED_LIMIT, WARMUP_S
 
 ATTACKER = {"count": 1, "attacks": {"fake_turn_signal": 1.0}}
+ATTACKER_HIT_REWARD = 100.0  # AttackerConfig's default hit_reward
 
 
 def _duel(offset_s: float) -> Population:
@@ -121,3 +122,32 @@ def test_every_sender_of_fake_yield_is_bound_to_the_junction(make_env, sender):
     assert expected > 0
     assert all(h.stop_line_m == pytest.approx(expected) and tuple(h.centre) == tuple(env.scenario.centre_xy)
                for h in hooks)
+
+
+@pytest.mark.parametrize("offset_s", [1.0, 3.0])
+def test_the_interceptor_times_its_arrival_to_hit_an_ego_a_steady_attacker_misses(make_env, offset_s):
+    """The active-evident rule in the learned attacker's body (league's scripted:interceptor): from
+    starts where keeping its speed misses the ego (the test above), it speeds up to the conflict
+    point and hits the ego, by SUMO's own collision report, and is paid the hit."""
+    from adversaries.active import InterceptingAttacker
+
+    env = make_env(n_egos=1, attackers=ATTACKER)
+
+    def drive(rule: bool):
+        env.reset(seed=0, options={"population": _duel(offset_s)})
+        interceptor, final, seen = InterceptingAttacker(env), {}, set()
+        while env.agents:
+            actions = {a: 1 for a in env.agents}
+            if rule and "attacker_0" in env.agents:
+                actions.update(interceptor.act({"attacker_0": None}))
+                seen.add(actions["attacker_0"])
+            _, rewards, terminations, truncations, infos = env.step(actions)
+            final.update({a: (rewards[a], infos[a]) for a in infos if terminations[a] or truncations[a]})
+        return env.collisions(), final, seen
+
+    collisions, final, _ = drive(rule=False)
+    assert collisions == [] and final["attacker_0"][1]["outcome"] == "missed"
+    collisions, final, seen = drive(rule=True)
+    assert {"ego_0", "attacker_0"} in [{c["collider"], c["victim"]} for c in collisions]
+    assert final["attacker_0"][1]["outcome"] == "hit_ego" and final["attacker_0"][0] == ATTACKER_HIT_REWARD
+    assert 0 in seen and seen <= {0, 1, 2}  # it sped up, showing its own blinker

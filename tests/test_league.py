@@ -258,9 +258,10 @@ def test_match_settings_per_kind_of_attacker():
 
 
 # -- exploitability ------------------------------------------------------------------------------------------
-def test_exploit_trains_a_best_response_and_pairs_it_with_one_scripted_adversary(tiny_run, tmp_path, capsys):
+def test_exploit_trains_a_best_response_and_pairs_it_with_the_scripted_baselines(tiny_run, tmp_path, capsys):
     """A tiny best response against a league snapshot: its checkpoint, records and summary agree,
-    the baseline drove exactly one adversary per episode, and league pit takes the attacker."""
+    the active-evident baseline drove exactly one adversary per episode, the interceptor none
+    (it is the attacker agent), and league pit takes the attacker."""
     run_dir = tmp_path / "exploit"
     config = tmp_path / "exploit.json"
     config.write_text(json.dumps({"attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}},
@@ -268,17 +269,18 @@ def test_exploit_trains_a_best_response_and_pairs_it_with_one_scripted_adversary
     league_main(["exploit", "--ego", str(tiny_run / "checkpoints" / "ego@g0"), "--config", str(config),
                  "--steps", "128", "--episodes", "3", "--split", "tune", "--run-dir", str(run_dir)])
     out = capsys.readouterr().out
-    assert "best_response" in out and "learned - scripted (paired)" in out
+    assert "best_response - scripted:active_evident (paired)" in out and "scripted:interceptor" in out
     summary = json.loads((run_dir / "exploit.json").read_text())
     records = read_records(run_dir / "records")
-    assert set(records.attacker) == {"best_response", "scripted:active_evident"}
+    assert set(records.attacker) == {"best_response", "scripted:active_evident", "scripted:interceptor"}
     for name, figures in summary["attackers"].items():
         mine = records[records.attacker == name]
         assert figures["drives"] == len(mine) == 6 and figures["attack_success"] == mine.attack_success.mean()
     assert set(records[records.attacker == "scripted:active_evident"].n_adversaries) == {1}
     assert set(records.seed) == {100_000, 100_001, 100_002}
-    paired = summary["paired_learned_minus_scripted"]
-    assert paired["drives"] == 6 and math.isclose(paired["difference"], paired["rate_a"] - paired["rate_b"])
+    assert set(records[records.attacker == "scripted:interceptor"].n_adversaries) == {0}  # an agent, not sigma's
+    for paired in summary["paired_learned_minus"].values():
+        assert paired["drives"] == 6 and math.isclose(paired["difference"], paired["rate_a"] - paired["rate_b"])
     meta = json.loads((run_dir / "attacker" / "meta.json").read_text())
     assert meta["role"] == "attacker" and meta["agent_steps"] >= 128
     league_main(["pit", "--ego", str(tiny_run / "checkpoints" / "ego@g0"), "--attacker", str(run_dir / "attacker"),
