@@ -13,7 +13,7 @@ from its last committed phase. ``pit`` drives one ego against one attacker and p
 success, collision, near-miss and success rates and mean DT with 95 % intervals (clustered by
 episode, ``arena.stats``) on the seeds of one split (default test, ``arena.splits``), appending
 the drives to a results store. ``exploit`` trains a fresh attacker against one frozen ego and
-reports its attack success beside one scripted adversary's, paired (``league.exploit``). ``status`` prints a run's players, ratings and payoff table.
+reports its attack success beside the scripted baselines', paired (``league.exploit``). ``status`` prints a run's players, ratings and payoff table.
 """
 from __future__ import annotations
 
