@@ -7,13 +7,16 @@
     python -m league exploit --ego CKPT|scripted:NAME [--config configs/exploit.json] [--steps N] [--episodes N]
                              [--seed S] [--run-dir DIR] [--workers 2]
     python -m league status RUN_DIR
+    python -m league report RUN_DIR
 
 ``train`` runs a league (``league.run``) in a new run directory, or continues one after a kill
 from its last committed phase. ``pit`` drives one ego against one attacker and prints attack
 success, collision, near-miss and success rates and mean DT with 95 % intervals (clustered by
 episode, ``arena.stats``) on the seeds of one split (default test, ``arena.splits``), appending
 the drives to a results store. ``exploit`` trains a fresh attacker against one frozen ego and
-reports its attack success beside the scripted baselines', paired (``league.exploit``). ``status`` prints a run's players, ratings and payoff table.
+reports its attack success beside the scripted baselines', paired (``league.exploit``).
+``status`` prints a run's players, ratings and payoff table; ``report`` writes
+``RUN_DIR/report/report.md`` and its figures from the run's records (``league.report``).
 """
 from __future__ import annotations
 
@@ -67,6 +70,9 @@ def _train(args) -> Path:
     print(f"\nLeague run: {run_dir.resolve()}")
     print(f"  drive records: {(run_dir / 'records').resolve()}  (arena.records.read_records)")
     print(f"  store:         {(run_dir / 'league.sqlite').resolve()}  (python -m league status {run_dir})")
+    from league.report import write_report
+
+    print(f"  report:        {write_report(run_dir).resolve()}  (python -m league report {run_dir})")
     return run_dir
 
 
@@ -150,6 +156,8 @@ def main(argv: list[str] | None = None) -> None:
     exploit.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
     exploit.add_argument("--out", default="runs", help="parent of a new exploit-<time> folder")
     exploit.add_argument("--run-dir", help="this folder instead")
+    report = commands.add_parser("report", help="write a run's Markdown report and figures from its records")
+    report.add_argument("run_dir")
     status = commands.add_parser("status", help="players, ratings and payoff of a run")
     status.add_argument("run_dir")
     args = parser.parse_args(argv)
@@ -160,6 +168,10 @@ def main(argv: list[str] | None = None) -> None:
             _pit(args)
         elif args.command == "exploit":
             _exploit(args)
+        elif args.command == "report":
+            from league.report import write_report
+
+            print(f"report: {write_report(args.run_dir).resolve()}")
         else:
             print(status_text(args.run_dir))
     except (ConfigError, CheckpointError, StoreError, ValueError) as exc:

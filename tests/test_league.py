@@ -213,6 +213,24 @@ def test_resume_after_kill_9_loses_nothing_and_counts_nothing_twice(tmp_path):
 
 
 # -- pit and bad input ---------------------------------------------------------------------------------------
+def test_report_is_written_from_the_records_and_agrees_with_the_store(tiny_run, capsys):
+    from arena.records import interval_text
+    from arena.stats import rate_interval
+
+    league_main(["report", str(tiny_run)])
+    assert "report.md" in capsys.readouterr().out
+    report = (tiny_run / "report" / "report.md").read_text()
+    assert (tiny_run / "report" / "payoff.png").stat().st_size > 0
+    assert (tiny_run / "report" / "attack_success_by_generation.png").stat().st_size > 0
+    assert "**tune** split" in report  # it says where its seeds come from
+    records = read_records(tiny_run / "records")
+    for ego, attacker in (("ego@g1", "attacker@g1"), ("ego@g0", "attacker@g1"), ("ego@g1", "scripted:active_evident")):
+        mine = records[(records.policy == ego) & (records.attacker == attacker)]
+        rate = rate_interval(mine.attack_success.tolist(), mine.seed.tolist())
+        assert f"{interval_text(*rate)} ({len(mine)})" in report, (ego, attacker)
+    assert "| 1 | attacker@g1 |" in report and "| ego@g1 |" in report
+
+
 def test_pit_scripted_players_prints_rates_and_appends_records(tmp_path, capsys):
     results = tmp_path / "records"
     league_main(["pit", "--ego", "scripted:cam_trusting", "--attacker", "scripted:active_evident",
