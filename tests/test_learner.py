@@ -495,9 +495,12 @@ def test_every_committed_config_loads(path):
     from egos.sweep import SweepConfig
     from egos.warm_start import load_warm_start_config
     from league.config import load_league_config
+    from league.exploit import load_exploit_config
 
     if path.name.startswith("league_"):
         load_league_config(path)
+    elif path.name.startswith("exploit"):
+        load_exploit_config(path)
     elif path.name.startswith("fig2_"):
         config_from_dict(SweepConfig, json.loads(path.read_text()))
     elif path.name.startswith("warm_start"):
