@@ -86,7 +86,7 @@ def intercept(env, me: np.ndarray, movement, top_speed_mps: float) -> tuple[str,
     of both, the one whose arrival it can best match, and the speed that matches it (its
     distance to the point over the ego's time to it, within [MIN_APPROACH_SPEED_MPS,
     ``top_speed_mps``]). None when no ego's path can be met. The rule of the active-evident kind,
-    and the attacker teacher's (:class:`InterceptingAttacker`)."""
+    and of :class:`InterceptingAttacker`."""
     best = None
     for agent, route_id, ego in env.active_egos():
         if ego is None:
@@ -109,9 +109,9 @@ class InterceptingAttacker:
     """The active-evident driving rule in a learned attacker's body and action space: each
     decision, the speed action (faster, keep, slower by ``delta_v_mps``) that brings its speed
     nearest the :func:`intercept` speed, showing its real blinker. A scripted attacker policy
-    (``act(observations)`` like an ego policy) for the attacker agents of ``env``: the teacher of
-    a learned attacker's warm start, and a yardstick of what the learned body can do. It reads
-    the env's ground truth (true positions, routes), as the scripted kind does."""
+    (``act(observations)`` like an ego policy) for the attacker agents of ``env``: the league's
+    ``scripted:interceptor``, a yardstick of what the learned body can do. It reads the env's
+    ground truth (true positions, routes), as the scripted kind does."""
 
     name = "intercepting_attacker"
 
@@ -120,14 +120,13 @@ class InterceptingAttacker:
 
     def act(self, observations: dict) -> dict[str, int]:
         env = self.env
-        step = env.config.delta_v_mps
+        step, top = env.config.delta_v_mps, env.attacker_top_speed_mps
         actions = {}
         for agent in observations:
             me = env.vehicle_row(agent)
             if me is None:
                 actions[agent] = 1
                 continue
-            top = env.attacker_top_speed_mps
             best = intercept(env, me, movement_edges(env.attacker_route(agent)), top)
             gap = (top if best is None else best[1]) - float(me[2])
             actions[agent] = 0 if gap > step / 2 else 2 if gap < -step / 2 else 1  # blinker index 0: its own

@@ -21,11 +21,12 @@ def _league_env() -> EnvConfig:
     return EnvConfig(observation=LEAGUE_OBSERVATION)
 
 
-def _small_learner() -> LearnerConfig:
+def small_learner() -> LearnerConfig:
+    """The league's default learner: SB3's small MLP with short rollouts (every role's, and league exploit's)."""
     return LearnerConfig(ppo=PPOConfig(n_steps=256, batch_size=128, n_epochs=4))
 
 
-def _league_runtime() -> RuntimeConfig:
+def league_runtime() -> RuntimeConfig:
     return RuntimeConfig(workers=2)
 
 
@@ -62,11 +63,11 @@ class LeagueConfig:
     """Fixed ego-side members (egos.policies names) for the attacker to train and be rated against."""
     env: EnvConfig = dataclasses.field(default_factory=_league_env)
     """The base env of every match (a learned attacker adds config.attackers.count = 1)."""
-    ego_learner: LearnerConfig = dataclasses.field(default_factory=_small_learner)
+    ego_learner: LearnerConfig = dataclasses.field(default_factory=small_learner)
     """The ego's learner (``egos.learner``, the same section as ``egos.train``'s): its ``init``
     (e.g. a warm start's clone) is generation 0's start; later phases start from the newest snapshot."""
-    attacker_learner: LearnerConfig = dataclasses.field(default_factory=_small_learner)
-    runtime: RuntimeConfig = dataclasses.field(default_factory=_league_runtime)
+    attacker_learner: LearnerConfig = dataclasses.field(default_factory=small_learner)
+    runtime: RuntimeConfig = dataclasses.field(default_factory=league_runtime)
     """Speed only: ``workers`` Ray actors for rollouts and evaluation (each one process owning one
     SUMO; 0: in-process), ``ray_address`` a cluster to join, ``update_threads`` for PPO's updates."""
 
