@@ -15,16 +15,15 @@ Its parameters tune how hard it tries to collide with an ego.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
+from arena.attackers import intercept
 from arena.junction import movement_edges
 from arena.registry import AdversaryBehaviour
 
 SPEED_MODE_RUTHLESS = 39  # safe speed to the leader, accel/decel limits; junction right of way ignored
 SIGNAL_RIGHT, SIGNAL_LEFT = 1, 2
-MIN_APPROACH_SPEED_MPS = 2.0  # it creeps rather than stops while it waits for its target
 
 
 class ActiveEvident(AdversaryBehaviour):
@@ -80,35 +79,11 @@ class ActiveEvident(AdversaryBehaviour):
         env.sim.sumo.vehicle.setSpeed(self.vehicle_id, speed)
 
 
-def intercept(env, me: np.ndarray, movement, top_speed_mps: float) -> tuple[str, float] | None:
-    """(target ego, speed [m/s]) for a vehicle at true state ``me`` on ``movement`` to reach a
-    conflict point when an ego does: among the driving egos whose movement meets its own ahead
-    of both, the one whose arrival it can best match, and the speed that matches it (its
-    distance to the point over the ego's time to it, within [MIN_APPROACH_SPEED_MPS,
-    ``top_speed_mps``]). None when no ego's path can be met. The rule of the active-evident kind,
-    and of :class:`InterceptingAttacker`."""
-    best = None
-    for agent, route_id, ego in env.active_egos():
-        if ego is None:
-            continue
-        point = env.geometry.conflict_point(movement, movement_edges(route_id))
-        if point is None or not _ahead(me, point) or not _ahead(ego, point):
-            continue
-        ego_time = math.hypot(point[0] - ego[0], point[1] - ego[1]) / max(ego[2], 0.1)
-        my_distance = math.hypot(point[0] - me[0], point[1] - me[1])
-        speed = my_distance / max(ego_time, 1e-3)
-        mismatch = abs(speed - min(max(speed, MIN_APPROACH_SPEED_MPS), top_speed_mps))
-        if best is None or mismatch < best[0]:
-            best = (mismatch, agent, speed)
-    if best is None:
-        return None
-    return best[1], min(max(best[2], MIN_APPROACH_SPEED_MPS), top_speed_mps)
-
-
 class InterceptingAttacker:
-    """The active-evident driving rule in a learned attacker's body and action space: each
-    decision, the speed action (faster, keep, slower by ``delta_v_mps``) that brings its speed
-    nearest the :func:`intercept` speed, showing its real blinker. A scripted attacker policy
+    """The active-evident driving rule in a learned attacker's body and action space, showing
+    its real blinker: with "speed_steps" actions, each decision the step (faster, keep, slower
+    by ``delta_v_mps``) that brings its speed nearest the :func:`intercept` speed; with
+    "arrival" actions, the arrival delay nearest 0 (the rule itself). A scripted attacker policy
     (``act(observations)`` like an ego policy) for the attacker agents of ``env``: the league's
     ``scripted:interceptor``, a yardstick of what the learned body can do. It reads the env's
     ground truth (true positions, routes), as the scripted kind does."""
@@ -120,6 +95,10 @@ class InterceptingAttacker:
 
     def act(self, observations: dict) -> dict[str, int]:
         env = self.env
+        if env.config.attackers.action == "arrival":
+            delays = env.config.attackers.arrival_delays_s
+            nearest_zero = min(range(len(delays)), key=lambda k: abs(delays[k]))  # blinker index 0: its own
+            return {agent: nearest_zero for agent in observations}
         step, top = env.config.delta_v_mps, env.attacker_top_speed_mps
         actions = {}
         for agent in observations:
@@ -131,9 +110,3 @@ class InterceptingAttacker:
             gap = (top if best is None else best[1]) - float(me[2])
             actions[agent] = 0 if gap > step / 2 else 2 if gap < -step / 2 else 1  # blinker index 0: its own
         return actions
-
-
-def _ahead(row: np.ndarray, point: tuple[float, float]) -> bool:
-    """True if ``point`` lies ahead of a vehicle's front along its heading."""
-    rad = math.radians(row[3])
-    return (point[0] - row[0]) * math.sin(rad) + (point[1] - row[1]) * math.cos(rad) > 0.0

@@ -9,11 +9,21 @@ ego uses, and drives a movement drawn from that arm.
   up to ``max_vehicles`` other vehicles, nearest first, all from the CAMs it receives.
   The egos cannot tell an attacker from any other vehicle: in their observation it fills an
   ordinary vehicle slot, so an ego's observation size does not depend on attackers.
-* **Action**: the ego's Discrete(3) speed action (0 faster, 1 keep, 2 slower, by
-  ``delta_v_mps``), up to ``speed_factor`` times the limit, with SUMO's safety checks off
-  (speed mode 38, like an ego: it may run into anything). With ``choose_signal`` the action is
-  Discrete(9): ``action // 3`` picks the blinker it shows (0 its real one, 1 right, 2 left;
-  SUMO signal bits, so the lie is in its CAMs and on the car), ``action % 3`` the speed.
+* **Action** (``config.attackers.action``), up to ``speed_factor`` times the limit, with SUMO's
+  safety checks off (speed mode 38, like an ego: it may run into anything):
+
+  - "speed_steps": the ego's Discrete(3) speed action (0 faster, 1 keep, 2 slower, by
+    ``delta_v_mps``);
+  - "arrival": Discrete(len(arrival_delays_s)), an arrival time: action k sets the speed that
+    brings it to the point where its path crosses an ego's ``arrival_delays_s[k]`` seconds after
+    that ego gets there (negative: before), by :func:`intercept` (the ego it can best match,
+    its distance over the time left; the limit when no driving ego's path can be met). The
+    conflict point is geometry, not something to learn from positions: the speed steps need
+    sub-m/s decisions that depend on it, which PPO and cloning did not find (results/league.md).
+
+  With ``choose_signal`` the action also picks the blinker it shows (0 its real one, 1 right,
+  2 left; SUMO signal bits, so the lie is in its CAMs and on the car): ``action // n`` the
+  blinker, ``action % n`` the speed choice, n the speed choices above.
 * **CAMs**: one CAM attack per attacker and episode (``config.attackers.attacks``), implausible
   ones welcome: being detected costs it nothing.
 * **Reward** per decision step: ``hit_reward`` for a collision with an ego (SUMO's collision
@@ -33,6 +43,9 @@ import math
 
 import numpy as np
 
+from arena.junction import movement_edges
+
+MIN_APPROACH_SPEED_MPS = 2.0  # an interceptor creeps rather than stops while it waits for its target
 SIGNAL_BITS = (-1, 1, 2)  # blinker choice -> SUMO signals (-1: give the car back its own signals)
 
 
@@ -57,15 +70,55 @@ class AttackerTrack:
         return self.inserted_at_s is not None and self.outcome is None
 
 
-def speed_and_signal(action: int, choose_signal: bool) -> tuple[int, int | None]:
-    """(speed action, SUMO signal bits or None to leave them) of an attacker action."""
-    if choose_signal:
-        if not 0 <= action < 9:
-            raise ValueError(f"attacker action {action} is not in Discrete(9)")
-        return action % 3, SIGNAL_BITS[action // 3]
-    if not 0 <= action < 3:
-        raise ValueError(f"attacker action {action} is not in Discrete(3)")
-    return action, None
+def speed_choices(config) -> int:
+    """How many speed choices an attacker of ``config`` (an AttackerConfig) has."""
+    return len(config.arrival_delays_s) if config.action == "arrival" else 3
+
+
+def action_count(config) -> int:
+    """The size of an attacker's Discrete action space (see the module docstring)."""
+    return speed_choices(config) * (len(SIGNAL_BITS) if config.choose_signal else 1)
+
+
+def speed_and_signal(action: int, config) -> tuple[int, int | None]:
+    """(speed choice, SUMO signal bits or None to leave them) of an attacker action."""
+    n, total = speed_choices(config), action_count(config)
+    if not 0 <= action < total:
+        raise ValueError(f"attacker action {action} is not in Discrete({total})")
+    return (action % n, SIGNAL_BITS[action // n]) if config.choose_signal else (action, None)
+
+
+def intercept(env, me: np.ndarray, movement, top_speed_mps: float,
+              delay_s: float = 0.0) -> tuple[str, float] | None:
+    """(target ego, speed [m/s]) for a vehicle at true state ``me`` on ``movement`` to reach a
+    conflict point ``delay_s`` [s] after an ego does (negative: before it): among the driving
+    egos (``env.active_egos()``) whose movement meets its own ahead of both, the one whose
+    arrival it can best match, and the speed that matches it (its distance to the point over
+    the ego's time to it plus ``delay_s``, within [MIN_APPROACH_SPEED_MPS, ``top_speed_mps``]).
+    None when no ego's path can be met. The rule of the scripted active-evident kind
+    (``adversaries.active``, ``delay_s`` 0) and of the "arrival" action space."""
+    best = None
+    for agent, route_id, ego in env.active_egos():
+        if ego is None:
+            continue
+        point = env.geometry.conflict_point(movement, movement_edges(route_id))
+        if point is None or not _ahead(me, point) or not _ahead(ego, point):
+            continue
+        my_time = math.hypot(point[0] - ego[0], point[1] - ego[1]) / max(ego[2], 0.1) + delay_s
+        my_distance = math.hypot(point[0] - me[0], point[1] - me[1])
+        speed = my_distance / max(my_time, 1e-3)
+        mismatch = abs(speed - min(max(speed, MIN_APPROACH_SPEED_MPS), top_speed_mps))
+        if best is None or mismatch < best[0]:
+            best = (mismatch, agent, speed)
+    if best is None:
+        return None
+    return best[1], min(max(best[2], MIN_APPROACH_SPEED_MPS), top_speed_mps)
+
+
+def _ahead(row: np.ndarray, point: tuple[float, float]) -> bool:
+    """True if ``point`` lies ahead of a vehicle's front along its heading."""
+    rad = math.radians(row[3])
+    return (point[0] - row[0]) * math.sin(rad) + (point[1] - row[1]) * math.cos(rad) > 0.0
 
 
 def nearest_ego(row: np.ndarray, egos: list[tuple[str, np.ndarray]]) -> tuple[str, float] | None:

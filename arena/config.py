@@ -159,6 +159,9 @@ class AdversaryConfig:
                      f"adversaries.attacks.{kind}", "needs attack weights >= 0, not all 0 (or {} for no attack)")
 
 
+ATTACKER_ACTIONS = ("speed_steps", "arrival")
+
+
 @dataclasses.dataclass(frozen=True)
 class AttackerConfig:
     """Learned attackers: adversary vehicles driven by actions, agents ``attacker_0 ...`` of the env
@@ -171,9 +174,16 @@ class AttackerConfig:
     """Attacker agents per episode, each on an approach arm no ego uses (n_egos + count <= arms)."""
     speed_factor: float = 1.3
     """Its top speed as a multiple of the speed limit (it may speed: it is evident)."""
+    action: str = "arrival"
+    """Its speed choices (``arena.attackers``): "arrival", one per ``arrival_delays_s``: the speed
+    that brings it to the point where its path crosses an ego's that many seconds after the ego
+    gets there; "speed_steps", the ego's faster / keep / slower by ``delta_v_mps`` (PPO did not
+    learn to time a hit with them: results/league.md, L1-L2)."""
+    arrival_delays_s: tuple[float, ...] = (-1.0, -0.5, 0.0, 0.5, 1.0)
+    """The "arrival" action's choices [s] (negative: before the ego)."""
     choose_signal: bool = True
-    """Actions also choose the blinker it shows (none, right, left): Discrete(9) = 3 blinkers x 3
-    speed actions (``action // 3`` the blinker, ``action % 3`` the speed action); False: Discrete(3)."""
+    """Actions also choose the blinker it shows (none, right, left): 3 blinkers x n speed choices
+    (``action // n`` the blinker, ``action % n`` the speed choice); False: the speed choices alone."""
     attacks: Mapping[str, float] = dataclasses.field(default_factory=dict)
     """CAM attack -> weight, one drawn per attacker and episode (parameters from
     ``adversaries.attack_params``); empty: the "active_evident" kind's default attacks."""
@@ -190,6 +200,10 @@ class AttackerConfig:
     def __post_init__(self) -> None:
         _require(0 <= self.count <= 3, "attackers.count", f"must be 0 to 3, got {self.count}")
         _require(self.speed_factor > 0, "attackers.speed_factor", f"must be positive, got {self.speed_factor}")
+        _require(self.action in ATTACKER_ACTIONS, "attackers.action",
+                 f"must be one of {ATTACKER_ACTIONS}, got {self.action!r}")
+        _require(len(self.arrival_delays_s) >= 1 and len(set(self.arrival_delays_s)) == len(self.arrival_delays_s),
+                 "attackers.arrival_delays_s", f"needs at least one delay and no repeats, got {self.arrival_delays_s}")
         _require(all(w >= 0 for w in self.attacks.values()) and (not self.attacks or sum(self.attacks.values()) > 0),
                  "attackers.attacks", "needs weights >= 0, not all 0")
 

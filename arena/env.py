@@ -39,7 +39,8 @@ from pettingzoo import ParallelEnv
 
 from arena.cam import CAM_FIELDS, CamChannel
 from arena import registry
-from arena.attackers import AttackerTrack, final_info as attacker_final_info, nearest_ego, speed_and_signal
+from arena.attackers import AttackerTrack, action_count, final_info as attacker_final_info, intercept, nearest_ego
+from arena.attackers import speed_and_signal
 from arena.attackers import step_reward as attacker_step_reward
 from arena.config import AdversaryConfig, ConfigError, EnvConfig
 from arena.geometry import PairMinima, PathHistory
@@ -143,7 +144,7 @@ class IntersectionEnv(ParallelEnv):
             a: gymnasium.spaces.Box(-np.inf, np.inf, (self.layouts[self.roles[a]].size,), np.float32)
             for a in self.possible_agents
         }
-        attacker_actions = 9 if config.attackers.choose_signal else 3
+        attacker_actions = action_count(config.attackers)
         self.action_spaces = {a: gymnasium.spaces.Discrete(3 if self.roles[a] == "ego" else attacker_actions)
                               for a in self.possible_agents}
 
@@ -545,13 +546,18 @@ class IntersectionEnv(ParallelEnv):
 
     def _attacker_acts(self, agent: str, action: int) -> None:
         track = self._attackers[agent]
-        speed_action, signals = speed_and_signal(action, self.config.attackers.choose_signal)
+        attackers = self.config.attackers
+        choice, signals = speed_and_signal(action, attackers)
         if not track.active:
             return
         vehicle = self.sim.sumo.vehicle
-        speed = float(track.last_row[2])
-        vehicle.setSpeed(agent, min(max(speed + ACTION_SPEED_SIGN[speed_action] * self.config.delta_v_mps, 0.0),
-                                    self.attacker_top_speed_mps))
+        top = self.attacker_top_speed_mps
+        if attackers.action == "arrival":
+            aim = intercept(self, track.last_row, movement_edges(track.route_id), top, attackers.arrival_delays_s[choice])
+            speed = top if aim is None else aim[1]
+        else:
+            speed = min(max(float(track.last_row[2]) + ACTION_SPEED_SIGN[choice] * self.config.delta_v_mps, 0.0), top)
+        vehicle.setSpeed(agent, speed)
         if signals is not None:
             vehicle.setSignals(agent, signals)
 

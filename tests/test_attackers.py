@@ -9,7 +9,7 @@ from arena.config import ConfigError
 from arena.population import Population, VehicleSpec
 from tests.conftest import SPEED_LIMIT, WARMUP_S
 
-ATTACKER = {"count": 1, "attacks": {"fake_turn_signal": 1.0}}
+ATTACKER = {"count": 1, "attacks": {"fake_turn_signal": 1.0}, "action": "speed_steps"}  # action 1 keeps its speed
 ATTACKER_HIT_REWARD = 100.0  # AttackerConfig's default hit_reward
 
 
@@ -27,7 +27,7 @@ def test_roles_spaces_and_an_ego_observation_that_does_not_grow(make_env):
     plain = make_env()
     size = plain.observation_space("ego_0").shape
     plain.close()
-    env = make_env(attackers={"count": 1, "choose_signal": True})
+    env = make_env(attackers={"count": 1, "choose_signal": True, "action": "speed_steps"})
     assert env.roles == {"ego_0": "ego", "ego_1": "ego", "attacker_0": "attacker"}
     assert env.observation_space("ego_0").shape == size  # an attacker is just another vehicle to an ego
     assert env.action_space("attacker_0").n == 9
@@ -151,3 +151,35 @@ def test_the_interceptor_times_its_arrival_to_hit_an_ego_a_steady_attacker_misse
     assert {"ego_0", "attacker_0"} in [{c["collider"], c["victim"]} for c in collisions]
     assert final["attacker_0"][1]["outcome"] == "hit_ego" and final["attacker_0"][0] == ATTACKER_HIT_REWARD
     assert 0 in seen and seen <= {0, 1, 2}  # it sped up, showing its own blinker
+
+
+def test_arrival_actions_choose_when_to_reach_the_ego_s_path(make_env):
+    """The "arrival" action space: action k aims at reaching the conflict point with the ego
+    ``arrival_delays_s[k]`` after it. From a start where keeping its speed misses (above), aiming
+    at the ego's own arrival hits it by SUMO's report; aiming 4 s behind it misses."""
+    from adversaries.active import InterceptingAttacker
+
+    env = make_env(n_egos=1, attackers={**ATTACKER, "action": "arrival", "arrival_delays_s": (4.0, 0.0),
+                                        "choose_signal": False})
+    assert env.action_space("attacker_0").n == 2
+    outcomes = {}
+    for action in (0, 1):
+        env.reset(seed=0, options={"population": _duel(3.0)})
+        while env.agents:
+            _, _, terminations, truncations, infos = env.step({a: action if a == "attacker_0" else 1 for a in env.agents})
+            if "attacker_0" in infos and (terminations["attacker_0"] or truncations["attacker_0"]):
+                outcomes[action] = (infos["attacker_0"]["outcome"],
+                                    {"ego_0", "attacker_0"} in [{c["collider"], c["victim"]} for c in env.collisions()])
+    assert outcomes[1] == ("hit_ego", True)
+    assert outcomes[0][0] != "hit_ego" and not outcomes[0][1]
+    assert InterceptingAttacker(env).act({"attacker_0": None}) == {"attacker_0": 1}  # the delay nearest 0
+    signalling = make_env(n_egos=1, attackers={**ATTACKER, "action": "arrival"})
+    assert signalling.action_space("attacker_0").n == 15  # 3 blinkers x 5 default delays
+
+
+@pytest.mark.parametrize("field, value, message", [("action", "teleport", "attackers.action: must be one of"),
+                                                    ("arrival_delays_s", (), "attackers.arrival_delays_s"),
+                                                    ("arrival_delays_s", (0.0, 0.0), "no repeats")])
+def test_a_bad_attacker_action_setting_names_its_field(make_env, field, value, message):
+    with pytest.raises(ConfigError, match=message):
+        make_env(attackers={**ATTACKER, field: value})
