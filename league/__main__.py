@@ -6,6 +6,10 @@
                          [--split test|tune] [--offset 0] [--results runs/pit/records]
     python -m league exploit --ego CKPT|scripted:NAME [--config configs/exploit.json] [--steps N] [--episodes N]
                              [--seed S] [--run-dir DIR] [--workers 2]
+    python -m league control --config configs/league_medium.json --traffic honest|scripted [--seed S]
+                             [--run-dir DIR] [--workers 2]
+    python -m league assess RUN_DIR --control-honest DIR --control-scripted DIR [--config configs/exploit.json]
+                            [--workers 2]
     python -m league status RUN_DIR
     python -m league report RUN_DIR
 
@@ -15,6 +19,10 @@ success, collision, near-miss and success rates and mean DT with 95 % intervals 
 episode, ``arena.stats``) on the seeds of one split (default test, ``arena.splits``), appending
 the drives to a results store. ``exploit`` trains a fresh attacker against one frozen ego and
 reports its attack success beside the scripted baselines', paired (``league.exploit``).
+``control`` fine-tunes a league config's ego start for the league's ego steps in honest traffic or
+against the scripted adversaries only, the yardsticks of a league's gain (``league.control``);
+``assess`` measures a run's egos and controls on test seeds: exploitability, the scripted kinds,
+honest traffic, paired (``league.assess``).
 ``status`` prints a run's players, ratings and payoff table; ``report`` writes
 ``RUN_DIR/report/report.md`` and its figures from the run's records (``league.report``).
 """
@@ -44,7 +52,15 @@ def _with_runtime(data: dict, args) -> dict:
     return {**data, "runtime": runtime} if runtime else data
 
 
+def _config_data(args) -> dict:
+    """The config file's data with the command line's --seed and runtime flags."""
+    data = _with_runtime(read_config_file(args.config), args)
+    return data if args.seed is None else {**data, "seed": args.seed}
+
+
 def _train(args) -> Path:
+    if args.resume and args.seed is not None:
+        raise ValueError("--seed: a resumed run keeps the seed it started with")
     if args.resume:
         run_dir = Path(args.resume)
         store = LeagueStore(run_dir)  # refuses a directory that is not a run
@@ -52,7 +68,7 @@ def _train(args) -> Path:
         store.close()
         config = config_from_dict(LeagueConfig, _with_runtime(stored, args))
     else:
-        config = config_from_dict(LeagueConfig, _with_runtime(read_config_file(args.config), args))
+        config = config_from_dict(LeagueConfig, _config_data(args))
         run_dir = Path(args.out) / f"league-{time.strftime('%Y%m%d-%H%M%S')}"
     from league.rollouts import open_pool
     from league.run import League
@@ -125,6 +141,43 @@ def _exploit(args) -> dict:
     return summary
 
 
+def _control(args) -> Path:
+    from league.control import run_control
+    from league.rollouts import open_pool
+
+    config = config_from_dict(LeagueConfig, _config_data(args))
+    run_dir = Path(args.run_dir) if args.run_dir else Path(args.out) / f"control-{args.traffic}-{time.strftime('%Y%m%d-%H%M%S')}"
+    pool = open_pool(config)
+    try:
+        final = run_control(config, args.traffic, run_dir, pool=pool)
+    finally:
+        if pool is not None:
+            pool.close()
+    print(f"control ({args.traffic}): {config.generations} x {config.ego_steps} ego steps; checkpoint {final.resolve()}")
+    return final
+
+
+def _assess(args) -> dict:
+    from league.assess import CONTROL_HONEST, CONTROL_SCRIPTED, assess, summary_text
+    from league.exploit import load_exploit_config
+    from league.rollouts import open_pool
+
+    config = load_exploit_config(args.config, {"runtime.workers": args.workers})
+    controls = {name: path for name, path in ((CONTROL_HONEST, args.control_honest),
+                                              (CONTROL_SCRIPTED, args.control_scripted)) if path}
+    for name, path in controls.items():
+        check_spec(path, "ego")
+    pool = open_pool(config)
+    try:
+        summary = assess(args.run_dir, controls, config, pool=pool)
+    finally:
+        if pool is not None:
+            pool.close()
+    print(summary_text(summary))
+    print(f"assessment: {(Path(args.run_dir) / 'assessment').resolve()}  (assessment.json, records/)")
+    return summary
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m league", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -134,8 +187,18 @@ def main(argv: list[str] | None = None) -> None:
     source.add_argument("--config", help="JSON file of LeagueConfig fields (configs/league_small.json)")
     source.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its last committed phase")
     train.add_argument("--out", default="runs")
+    train.add_argument("--seed", type=int, help="the league's seed instead of the config's")
     train.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
     train.add_argument("--ray-address", help="join this Ray cluster instead of starting a local one")
+    control = commands.add_parser("control", help="fine-tune a league config's ego start without learned attackers")
+    control.add_argument("--config", required=True, help="the league's JSON config (configs/league_medium.json)")
+    control.add_argument("--traffic", required=True, choices=("honest", "scripted"),
+                         help="honest traffic only, or the league's scripted adversaries only")
+    control.add_argument("--seed", type=int, help="the league's seed instead of the config's")
+    control.add_argument("--out", default="runs", help="parent of a new control-<traffic>-<time> folder")
+    control.add_argument("--run-dir", help="this folder instead (resumes a killed run)")
+    control.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
+    control.add_argument("--ray-address", help="join this Ray cluster instead of starting a local one")
     pit = commands.add_parser("pit", help="drive one ego against one attacker")
     pit.add_argument("--ego", required=True, help="checkpoint folder or scripted:NAME (cam_trusting, keep_speed, ...)")
     pit.add_argument("--attacker", required=True,
@@ -156,6 +219,13 @@ def main(argv: list[str] | None = None) -> None:
     exploit.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
     exploit.add_argument("--out", default="runs", help="parent of a new exploit-<time> folder")
     exploit.add_argument("--run-dir", help="this folder instead")
+    assess_cmd = commands.add_parser("assess", help="measure a league run's egos and controls on test seeds")
+    assess_cmd.add_argument("run_dir")
+    assess_cmd.add_argument("--control-honest", help="league control --traffic honest's ego checkpoint")
+    assess_cmd.add_argument("--control-scripted", help="league control --traffic scripted's ego checkpoint")
+    assess_cmd.add_argument("--config", help="ExploitConfig JSON: best-response budget, episodes, split "
+                                             "(configs/exploit.json)")
+    assess_cmd.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
     report = commands.add_parser("report", help="write a run's Markdown report and figures from its records")
     report.add_argument("run_dir")
     status = commands.add_parser("status", help="players, ratings and payoff of a run")
@@ -168,6 +238,10 @@ def main(argv: list[str] | None = None) -> None:
             _pit(args)
         elif args.command == "exploit":
             _exploit(args)
+        elif args.command == "control":
+            _control(args)
+        elif args.command == "assess":
+            _assess(args)
         elif args.command == "report":
             from league.report import write_report
 

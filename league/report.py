@@ -8,7 +8,9 @@ Writes ``RUN_DIR/report/report.md`` and its figures (``payoff.png``,
   ego (``ego@g``) and against the generation-0 ego, with 95 % intervals clustered by episode;
 * each ego snapshot against each scripted attacker-side member (the adversary kinds at the
   league's ``scripted_sigma``), with the paired difference to ego@g0 on the shared seeds;
-* the payoff table and the attack success over generations as figures.
+* the payoff table and the attack success over generations as figures;
+* when the run has been assessed (``league assess``), the assessment on the reporting split:
+  every ego's and control's exploitability, scripted-kind collisions and honest traffic, paired.
 
 These are the league's own evaluation matches, on the ``eval_split`` seeds (tune by default:
 they steer matchmaking), and the report says so; figures to report come from test seeds
@@ -26,6 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from arena.records import interval_text  # noqa: E402
 from arena.stats import paired_difference, rate_interval  # noqa: E402
 from league import plots  # noqa: E402
+from league.assess import assessment_lines, load_assessment  # noqa: E402
 from league.results import figure_saver, load_run  # noqa: E402
 
 
@@ -90,9 +93,15 @@ def write_report(run_dir: str | Path) -> Path:
     save(fig, "attack_success_by_generation")
     plt.close(fig)
     lines += ["", "## Figures", "", "![payoff](payoff.png)", "",
-              "![attack success by generation](attack_success_by_generation.png)", "",
-              "Not in this report yet (issue 19): the egos in honest traffic, the exploitability of "
-              "ego@g0 and of the final ego (`league exploit`), and the fine-tuning controls.", ""]
+              "![attack success by generation](attack_success_by_generation.png)", ""]
+    assessment = load_assessment(run_dir)
+    lines += ["## Assessment on the reporting split (`league assess`)", ""]
+    if assessment is None:
+        lines += ["Not assessed yet: `python -m league assess RUN_DIR --control-honest DIR --control-scripted DIR` "
+                  "measures the egos and the controls (`league control`) on test seeds, with their exploitability "
+                  "and honest traffic.", ""]
+    else:
+        lines += assessment_lines(assessment) + [""]
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path

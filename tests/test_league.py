@@ -163,7 +163,7 @@ def test_a_two_generation_league_completes_consistently(tiny_run):
     assert (tiny_run / "checkpoints" / "attacker@g1" / "meta.json").is_file()
     assert list((tiny_run / "tensorboard").glob("ego@g1_*/events.out.tfevents.*"))  # TensorBoard per phase
     meta = json.loads((tiny_run / "checkpoints" / "attacker@g1" / "meta.json").read_text())
-    assert meta["role"] == "attacker" and meta["action_space"]["n"] == 9
+    assert meta["role"] == "attacker" and meta["action_space"]["n"] == 15  # 3 blinkers x 5 arrival delays
     store.close()
 
 
@@ -317,3 +317,75 @@ def test_exploit_config_names_bad_fields(capsys):
     with pytest.raises(SystemExit):
         league_main(["exploit", "--ego", "scripted:nobody", "--steps", "1", "--workers", "0"])
     assert "unknown scripted player" in capsys.readouterr().err
+
+
+# -- controls and the assessment ----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def tiny_controls(tmp_path_factory):
+    """Both controls of the tiny league's config, in-process."""
+    folder = tmp_path_factory.mktemp("controls")
+    config = folder / "league.json"
+    config.write_text(json.dumps(TINY))
+    for traffic in ("honest", "scripted"):
+        league_main(["control", "--config", str(config), "--traffic", traffic, "--run-dir", str(folder / traffic)])
+    return folder
+
+
+def test_a_control_trains_the_league_ego_phases_against_fixed_traffic_and_resumes(tiny_controls, capsys):
+    for traffic, specs in (("honest", ["scripted:none"]),
+                           ("scripted", ["scripted:passive_non_evident", "scripted:active_evident"])):
+        run = tiny_controls / traffic
+        phases = [json.loads((run / "checkpoints" / f"ego@g{g}" / "meta.json").read_text()) for g in range(2)]
+        assert [m["name"] for m in phases] == [f"control_{traffic}@g0", f"control_{traffic}@g1"]
+        assert all(m["role"] == "ego" and m["agent_steps"] >= TINY["ego_steps"] and m["opponents"]["specs"] == specs
+                   for m in phases)
+        final = json.loads((run / "ego" / "meta.json").read_text())
+        assert final == phases[1]  # the last phase's checkpoint, as it is
+        assert json.loads((run / "config.json").read_text())["control"] == traffic
+    before = (tiny_controls / "honest" / "checkpoints" / "ego@g1" / "weights.safetensors").stat().st_mtime_ns
+    league_main(["control", "--config", str(tiny_controls / "league.json"), "--traffic", "honest",
+                 "--run-dir", str(tiny_controls / "honest")])  # resumed: both phases are there, nothing trains
+    assert (tiny_controls / "honest" / "checkpoints" / "ego@g1" / "weights.safetensors").stat().st_mtime_ns == before
+    assert "control (honest): 2 x 256 ego steps" in capsys.readouterr().out
+
+
+def test_assess_measures_every_ego_on_the_same_seeds_and_the_report_shows_it(tiny_run, tiny_controls, tmp_path,
+                                                                              capsys):
+    """league assess: every ego (both snapshots ends, both controls) against each scripted kind,
+    honest traffic and its own best response, on one set of seeds; its figures are its records';
+    the report shows them; a second call redoes nothing."""
+    config = tmp_path / "exploit.json"
+    config.write_text(json.dumps({"attacker_steps": 128, "episodes": 3, "split": "tune", "runtime": {"workers": 0},
+                                  "attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}}))
+    league_main(["assess", str(tiny_run), "--control-honest", str(tiny_controls / "honest" / "ego"),
+                 "--control-scripted", str(tiny_controls / "scripted" / "ego"), "--config", str(config)])
+    out = capsys.readouterr().out
+    assert "exploitability_at_most_half_of_control_honest:" in out and "attackers_learn:" in out
+    records = read_records(tiny_run / "assessment" / "records")
+    egos = ["ego@g0", "ego@g1", "control_honest", "control_scripted"]
+    assert set(records.policy) == set(egos)
+    for ego in egos:
+        mine = records[records.policy == ego]
+        assert {"scripted:none", "scripted:active_evident", "scripted:passive_non_evident", "exploit-best_response",
+                "exploit-scripted:active_evident", "exploit-scripted:interceptor"} <= set(mine.attacker)
+        assert all(set(group.seed) == {100_000, 100_001, 100_002} for _, group in mine.groupby("attacker"))
+    assert set(records[records.policy == "ego@g0"].attacker) >= {"attacker@g0", "attacker@g1"}
+    summary = json.loads((tiny_run / "assessment" / "assessment.json").read_text())
+    honest = records[(records.policy == "ego@g1") & (records.attacker == "scripted:none")]
+    assert summary["egos"]["ego@g1"]["honest_success"]["rate"] == (honest.outcome == "success").mean()
+    assert summary["egos"]["control_honest"]["exploitability"]["drives"] == 6
+    paired = summary["paired"]["final_minus_control_honest"]["honest_success"]
+    assert math.isclose(paired["difference"], paired["rate_a"] - paired["rate_b"])
+    assert set(summary["checks"]) == {"attackers_learn", "exploitability_at_most_half_of_control_honest",
+                                      "active_evident_collisions_at_most_half_of_control_honest",
+                                      "active_evident_collisions_no_worse_than_control_scripted",
+                                      "honest_success_at_least_control_honest_minus_0.03",
+                                      "honest_collisions_no_more_than_control_honest"}
+    part = tiny_run / "assessment" / "records" / "part-ego_g1-vs-scripted_none.parquet"
+    before = part.stat().st_mtime_ns
+    league_main(["assess", str(tiny_run), "--control-honest", str(tiny_controls / "honest" / "ego"),
+                 "--control-scripted", str(tiny_controls / "scripted" / "ego"), "--config", str(config)])
+    assert part.stat().st_mtime_ns == before
+    league_main(["report", str(tiny_run)])
+    report = (tiny_run / "report" / "report.md").read_text()
+    assert "## Assessment on the reporting split" in report and "control_scripted" in report

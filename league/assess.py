@@ -1,0 +1,243 @@
+"""A league run assessed on test seeds, beside its controls: did the attackers learn, did the egos resist?
+
+    python -m league assess RUN_DIR --control-honest DIR --control-scripted DIR
+                            [--config configs/exploit.json] [--workers 2]
+
+The league's own matches steer matchmaking on tune seeds; this command measures what a run
+claims, on the seeds of the exploit config's ``split`` (test by default), every ego on the same
+seeds so that every comparison pairs drive by drive. The egos assessed:
+
+* ``start``: the league's generation-0 start (``ego_learner.init``, e.g. the warm start's clone),
+  when it has one;
+* ``ego@g0`` and the final league ego ``ego@g<G-1>`` (``RUN_DIR/checkpoints``);
+* ``control_honest`` and ``control_scripted``: the same start fine-tuned for the same ego steps
+  in honest traffic and against the scripted adversaries only (``league control``).
+
+For each of them
+
+1. its exploitability: a fresh best-response attacker trained against it alone with the same
+   budget for every ego (``league.exploit``, the config's ``attacker_steps``), on the same seeds
+   as one scripted active-evident adversary and the interceptor (``RUN_DIR/assessment/exploit-<ego>``);
+2. each scripted adversary kind of the league at its ``scripted_sigma``;
+3. honest traffic (``scripted:none``).
+
+And every learned attacker snapshot of the league (``attacker@g<g>``) against ego@g0.
+
+Every drive goes to ``RUN_DIR/assessment/records`` (column ``policy``: the assessed ego's name,
+``attacker``: the opponent's; ``arena.records.read_records``), and the figures, computed from
+those records alone (:func:`summarize`), to ``RUN_DIR/assessment/assessment.json``, which
+``league report`` shows. Killed, it resumes: an exploit run with its ``exploit.json`` and a
+match with its records part are not redone.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from pathlib import Path
+
+from arena.records import read_records, write_records
+from arena.splits import split_seeds
+from arena.stats import paired_difference, rate_interval
+from egos.checkpoint import read_meta
+from league.exploit import ExploitConfig, exploitability
+from league.matches import LEAGUE_COLUMNS, match_base_env, play_match
+
+HONEST = "scripted:none"
+ONE_ADVERSARY = "scripted:active_evident"  # the exploit runs' one-adversary baseline, as league exploit names it
+FINAL, CONTROL_HONEST, CONTROL_SCRIPTED = "final", "control_honest", "control_scripted"
+
+
+def _part(ego: str, opponent: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{ego}-vs-{opponent}")
+
+
+def assessed_egos(run_dir: Path, controls: dict[str, str | Path]) -> dict[str, Path]:
+    """Name -> checkpoint folder of every ego assessed (see the module docstring)."""
+    config = json.loads((run_dir / "config.json").read_text())
+    egos: dict[str, Path] = {}
+    init = config["ego_learner"].get("init")
+    if init:
+        egos["start"] = Path(init).resolve()
+    generations = config["generations"]
+    egos["ego@g0"] = (run_dir / "checkpoints" / "ego@g0").resolve()
+    egos[f"ego@g{generations - 1}"] = (run_dir / "checkpoints" / f"ego@g{generations - 1}").resolve()
+    for name, path in controls.items():
+        egos[name] = Path(path).resolve()
+    for name, path in egos.items():
+        read_meta(path)  # a clear error for a missing or broken checkpoint before anything runs
+    return egos
+
+
+def assess(run_dir: str | Path, controls: dict[str, str | Path], config: ExploitConfig, pool=None) -> dict:
+    """Run the assessment of the league in ``run_dir`` (see the module docstring); returns the summary."""
+    run_dir = Path(run_dir)
+    league = json.loads((run_dir / "config.json").read_text())
+    out = run_dir / "assessment"
+    records = out / "records"
+    egos = assessed_egos(run_dir, controls)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps({"egos": {k: str(v) for k, v in egos.items()},
+                                                 "exploit": dataclasses.asdict(config)}, indent=2, default=list))
+    seeds = split_seeds(config.split, config.episodes, config.offset)
+    sigma = league["scripted_sigma"]
+    opponents = {f"scripted:{kind}": f"scripted:{kind}" for kind in league["scripted_attackers"]}
+    opponents[HONEST] = HONEST
+    jobs = []
+    for name, path in egos.items():
+        for opponent, spec in opponents.items():
+            jobs.append((name, opponent, dict(ego_spec=str(path), attacker_spec=spec, seeds=seeds,
+                                              base_env=match_base_env(str(path)), scripted_sigma=sigma,
+                                              ego_name=name, attacker_name=opponent, run="assess")))
+    attackers = sorted((run_dir / "checkpoints").glob("attacker@g*"), key=lambda p: int(p.name.split("@g")[1]))
+    for path in attackers:
+        ego = egos["ego@g0"]
+        jobs.append(("ego@g0", path.name, dict(ego_spec=str(ego), attacker_spec=str(path.resolve()), seeds=seeds,
+                                              base_env=dataclasses.replace(match_base_env(str(ego)),
+                                                                           attackers=config.attackers),
+                                              scripted_sigma=sigma, ego_name="ego@g0", attacker_name=path.name,
+                                              run="assess")))
+    todo = [(e, o, job) for e, o, job in jobs if not (records / f"part-{_part(e, o)}.parquet").is_file()]
+    results = pool.play_matches([job for *_, job in todo]) if pool is not None else [play_match(**job) for *_, job in todo]
+    for (ego, opponent, _), rows in zip(todo, results):
+        write_records(rows, records, part=_part(ego, opponent), extra_columns=LEAGUE_COLUMNS)
+    for name, path in egos.items():
+        folder = out / f"exploit-{name.replace('@', '_')}"
+        if not (folder / "exploit.json").is_file():
+            exploitability(str(path), config, folder, pool=pool)
+        rows = read_records(folder / "records").to_dict("records")
+        for opponent in sorted({r["attacker"] for r in rows}):
+            mine = [{**r, "policy": name, "attacker": f"exploit-{opponent}"} for r in rows if r["attacker"] == opponent]
+            write_records(mine, records, part=_part(name, f"exploit-{opponent}"), extra_columns=LEAGUE_COLUMNS)
+    inputs = dict(egos=list(egos), final=f"ego@g{league['generations'] - 1}", attackers=[p.name for p in attackers],
+                  sigma=sigma, split=config.split, seeds=[int(s) for s in seeds], attacker_steps=config.attacker_steps)
+    (out / "summarize.json").write_text(json.dumps(inputs, indent=2))
+    return load_assessment(run_dir)
+
+
+def load_assessment(run_dir: str | Path) -> dict | None:
+    """The assessment's figures, recomputed from ``RUN_DIR/assessment``'s records (and written to
+    its ``assessment.json``); None for a run that has not been assessed."""
+    out = Path(run_dir) / "assessment"
+    if not (out / "summarize.json").is_file():
+        return None
+    summary = summarize(read_records(out / "records"), **json.loads((out / "summarize.json").read_text()))
+    (out / "assessment.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _rows(records, ego: str, attacker: str):
+    mine = records[(records.policy == ego) & (records.attacker == attacker)].drop_duplicates(["seed", "agent"])
+    return mine.sort_values(["seed", "agent"])
+
+
+def _rate(records, ego: str, attacker: str, column: str = "attack_success", outcome: str | None = None) -> dict | None:
+    rows = _rows(records, ego, attacker)
+    if rows.empty:
+        return None
+    values = (rows.outcome == outcome).tolist() if outcome else rows[column].astype(bool).tolist()
+    rate, low, high = rate_interval(values, rows.seed.tolist())
+    return {"rate": rate, "low": low, "high": high, "drives": len(rows)}
+
+
+def _paired(records, a: tuple[str, str], b: tuple[str, str], outcome: str | None = None) -> dict | None:
+    """Paired difference A - B of attack success (or of ``outcome``) over the drives both made."""
+    rows_a, rows_b = _rows(records, *a).set_index(["seed", "agent"]), _rows(records, *b).set_index(["seed", "agent"])
+    shared = rows_a.index.intersection(rows_b.index)
+    if not len(shared):
+        return None
+    pick = (lambda r: (r.outcome == outcome).tolist()) if outcome else (lambda r: r.attack_success.astype(bool).tolist())
+    return paired_difference(pick(rows_a.loc[shared]), pick(rows_b.loc[shared]), [s for s, _ in shared])
+
+
+def summarize(records, *, egos: list[str], final: str, attackers: list[str], sigma: float, split: str,
+              seeds: list[int], attacker_steps: int) -> dict:
+    """The assessment's figures and issue 19's acceptance checks, from the assessment's records."""
+    kinds = sorted(a for a in set(records.attacker) if a.startswith("scripted:") and a != HONEST)
+    per_ego = {}
+    for ego in egos:
+        per_ego[ego] = {"exploitability": _rate(records, ego, "exploit-best_response"),
+                        "one_active_evident": _rate(records, ego, f"exploit-{ONE_ADVERSARY}"),
+                        "interceptor": _rate(records, ego, "exploit-scripted:interceptor"),
+                        "honest_success": _rate(records, ego, HONEST, outcome="success"),
+                        "honest_collision": _rate(records, ego, HONEST, outcome="collision"),
+                        **{f"collision_vs_{k.split(':')[1]}": _rate(records, ego, k, outcome="collision") for k in kinds}}
+    learned = {a: _rate(records, "ego@g0", a) for a in attackers}
+    learned["best_response"] = per_ego["ego@g0"]["exploitability"]
+    strongest = max((a for a in learned if learned[a] is not None), key=lambda a: learned[a]["rate"])
+    strongest_key = ("ego@g0", "exploit-best_response" if strongest == "best_response" else strongest)
+    summary = {"split": split, "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "scripted_sigma": sigma,
+               "best_response_steps": attacker_steps, "egos": per_ego, "learned_attackers_vs_ego@g0": learned,
+               "strongest_learned_attacker": strongest, "paired": {}, "checks": {}}
+    paired = summary["paired"]
+    paired["strongest_minus_one_active_evident"] = _paired(records, strongest_key,
+                                                           ("ego@g0", f"exploit-{ONE_ADVERSARY}"))
+    checks = summary["checks"]
+    s, one = learned[strongest], per_ego["ego@g0"]["one_active_evident"]
+    d = paired["strongest_minus_one_active_evident"]
+    checks["attackers_learn"] = bool(s and one and d and s["rate"] >= 0.10 and d["low"] > 0)
+    control = per_ego.get(CONTROL_HONEST)
+    if control is None:
+        return summary
+    for base in (CONTROL_HONEST, CONTROL_SCRIPTED, "ego@g0"):
+        if base not in per_ego:
+            continue
+        paired[f"final_minus_{base}"] = {
+            "exploitability": _paired(records, (final, "exploit-best_response"), (base, "exploit-best_response")),
+            "honest_success": _paired(records, (final, HONEST), (base, HONEST), outcome="success"),
+            "honest_collision": _paired(records, (final, HONEST), (base, HONEST), outcome="collision"),
+            **{f"collision_vs_{k.split(':')[1]}": _paired(records, (final, k), (base, k), outcome="collision")
+               for k in kinds}}
+    mine = per_ego[final]
+    active = "collision_vs_active_evident"
+    checks["exploitability_at_most_half_of_control_honest"] = bool(
+        mine["exploitability"]["rate"] <= 0.5 * control["exploitability"]["rate"])
+    if active in mine:
+        checks["active_evident_collisions_at_most_half_of_control_honest"] = bool(
+            mine[active]["rate"] <= 0.5 * control[active]["rate"])
+        if CONTROL_SCRIPTED in per_ego:
+            checks["active_evident_collisions_no_worse_than_control_scripted"] = bool(
+                mine[active]["rate"] <= per_ego[CONTROL_SCRIPTED][active]["rate"])
+    honest = paired[f"final_minus_{CONTROL_HONEST}"]
+    checks["honest_success_at_least_control_honest_minus_0.03"] = bool(honest["honest_success"]["difference"] >= -0.03)
+    checks["honest_collisions_no_more_than_control_honest"] = bool(honest["honest_collision"]["difference"] <= 0.0)
+    return summary
+
+
+def _cell(figure: dict | None) -> str:
+    return "–" if figure is None else f"{figure['rate']:.3f} [{figure['low']:.3f}, {figure['high']:.3f}]"
+
+
+def _diff(figure: dict | None) -> str:
+    return "–" if figure is None else f"{figure['difference']:+.3f} [{figure['low']:+.3f}, {figure['high']:+.3f}]"
+
+
+def assessment_lines(summary: dict) -> list[str]:
+    """The assessment as Markdown tables (what ``league assess`` prints and ``league report`` shows)."""
+    egos = summary["egos"]
+    columns = list(next(iter(egos.values()))) if egos else []
+    lines = [f"{summary['episodes']} episodes per cell on the **{summary['split']}** split (seeds "
+             f"{summary['seeds'][0]}-{summary['seeds'][1]}), every ego on the same seeds; rates of ego drives with "
+             f"95 % intervals clustered by episode. Exploitability: a best response trained for "
+             f"{summary['best_response_steps']:,} agent steps against that ego alone; scripted kinds at sigma "
+             f"{summary['scripted_sigma']:g}; one_active_evident: exactly one scripted adversary.", "",
+             "| ego | " + " | ".join(columns) + " |", "|---" * (1 + len(columns)) + "|"]
+    lines += [f"| {ego} | " + " | ".join(_cell(figures[c]) for c in columns) + " |" for ego, figures in egos.items()]
+    lines += ["", "Learned attackers against ego@g0 (attack success):", "",
+              "| attacker | attack success |", "|---|---|"]
+    lines += [f"| {a} | {_cell(f)} |" for a, f in summary["learned_attackers_vs_ego@g0"].items()]
+    lines += ["", "Paired differences (drive by drive on the shared seeds):", "",
+              f"- strongest learned attacker ({summary['strongest_learned_attacker']}, picked on these seeds) minus "
+              f"one scripted active-evident adversary, against ego@g0: "
+              f"{_diff(summary['paired']['strongest_minus_one_active_evident'])}"]
+    for name, figures in summary["paired"].items():
+        if name.startswith("final_minus_"):
+            lines.append(f"- final league ego minus {name[len('final_minus_'):]}: "
+                         + "; ".join(f"{k} {_diff(v)}" for k, v in figures.items()))
+    lines += ["", "Issue 19's acceptance checks, from these figures:", ""]
+    lines += [f"- {name}: {'holds' if ok else 'fails'}" for name, ok in summary["checks"].items()]
+    return lines
+
+
+def summary_text(summary: dict) -> str:
+    return "\n".join(assessment_lines(summary))
