@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from arena.cam import ACCEL, HEADING, SIGNALS, SPEED, TIME, X, Y
+from arena.cam import ACCEL, CAM_FIELDS, HEADING, SIGNALS, SPEED, TIME, X, Y
 
 HISTORY_S = 30.0  # an attack keeps at most this much of its sender's past [s]
 
@@ -50,6 +50,9 @@ class Attack:
     """Base: keeps the sender's true CAMs (time-ordered) for attacks that look back."""
 
     plausible = False
+    changes: frozenset = frozenset(CAM_FIELDS)
+    """The CAM fields (``arena.cam.CAM_FIELDS``) its claims may differ in from the truth: an ego
+    whose observation reads none of them cannot see the lie (``arena.registry.require_visible_attacks``)."""
 
     @dataclasses.dataclass(frozen=True)
     class Params:
@@ -80,6 +83,8 @@ class Attack:
 class ConstPosOffset(Attack):
     """Claims a position shifted by a constant (dx, dy) [m] (eq. 5 with a fixed delta)."""
 
+    changes = frozenset(("x", "y"))
+
     @dataclasses.dataclass(frozen=True)
     class Params:
         dx_m: float = 6.0
@@ -93,6 +98,8 @@ class ConstPosOffset(Attack):
 
 class RandomPosOffset(Attack):
     """Claims a position shifted by a fresh uniform offset in [-m, m] on each axis [m]."""
+
+    changes = frozenset(("x", "y"))
 
     @dataclasses.dataclass(frozen=True)
     class Params:
@@ -112,6 +119,8 @@ class RandomPosOffset(Attack):
 class ConstSpeedOffset(Attack):
     """Claims its speed plus a constant delta [m/s], never below 0."""
 
+    changes = frozenset(("speed",))
+
     @dataclasses.dataclass(frozen=True)
     class Params:
         delta_mps: float = -5.0
@@ -123,6 +132,8 @@ class ConstSpeedOffset(Attack):
 
 class RandomSpeedOffset(Attack):
     """Claims its speed plus a fresh uniform offset in [-m, m] [m/s], never below 0."""
+
+    changes = frozenset(("speed",))
 
     @dataclasses.dataclass(frozen=True)
     class Params:
@@ -139,6 +150,8 @@ class RandomSpeedOffset(Attack):
 
 class EventualStop(Attack):
     """After ``stop_after_s`` from its first message, claims to stand still where it was then."""
+
+    changes = frozenset(("x", "y", "speed", "accel"))
 
     @dataclasses.dataclass(frozen=True)
     class Params:
@@ -182,6 +195,8 @@ def _state_at(history, time_s: float) -> np.ndarray:
 class DataReplay(Attack):
     """Re-sends its own message of ``delay_s`` ago, unchanged (its old time stamp included)."""
 
+    changes = frozenset(CAM_FIELDS)
+
     @dataclasses.dataclass(frozen=True)
     class Params:
         delay_s: float = 1.0
@@ -204,6 +219,8 @@ class Stale(Attack):
     ``1 - delay'``), so position, speed and acceleration stay mutually consistent: a plausible
     lie that says "I am further back (and later) than I am".
     """
+
+    changes = frozenset(("x", "y", "speed", "heading", "accel", "signals"))
 
     @dataclasses.dataclass(frozen=True)
     class Params:
@@ -250,6 +267,8 @@ class FakeTurnSignal(Attack):
     claim is as plausible as the truth: position, speed and acceleration are untouched.
     """
 
+    changes = frozenset(("signals",))
+
     plausible = True
     BITS = {"right": 1, "left": 2, "none": 0}
 
@@ -277,6 +296,8 @@ class FakeYield(Attack):
     same path (never ahead of the truth). Its rule depends only on its own position: it needs
     the junction's stop-line distance from the centre, given by :meth:`bind` when its car enters.
     """
+
+    changes = frozenset(("x", "y", "speed", "heading", "accel", "signals"))
 
     plausible = True
 

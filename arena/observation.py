@@ -89,6 +89,15 @@ class ObservationLayout:
                       self.centre[0], self.centre[1], self.ego_frame)
 
 
+def observed_cam_fields(config: ObservationConfig) -> frozenset[str]:
+    """The CAM fields (``arena.cam.CAM_FIELDS``) an observation reads from received CAMs: time
+    (which entries are fresh), position and speed always, heading and signals with those extra
+    fields. A lie in any other field cannot reach the policy."""
+    fields = {"time", "x", "y", "speed"}
+    fields |= {name for name in ("heading", "signals") if name in config.extra_fields}
+    return frozenset(fields)
+
+
 # Field codes of the frame kernel, in the order ObservationLayout lists field names.
 _CODE = {"v": 0, "x": 1, "y": 2, "heading_sin": 3, "heading_cos": 4, "signal_right": 5, "signal_left": 6,
          "present": 7, "suspicion": 8}

@@ -125,6 +125,40 @@ def validate(config) -> None:
                                   f"claims, and {kind} adversaries lie only plausibly")
 
 
+def attack_changes(name: str) -> frozenset[str]:
+    """The CAM fields an attack's claims may change (its factory's ``changes``; every field of
+    ``arena.cam.CAM_FIELDS`` for an attack that does not say)."""
+    from arena.cam import CAM_FIELDS
+
+    return frozenset(getattr(_load(ATTACK_GROUP, name, "CAM attack"), "changes", CAM_FIELDS))
+
+
+def require_visible_attacks(config) -> None:
+    """ConfigError if an env config (``arena.config.EnvConfig``) lets a scripted adversary send
+    a lie that changes no CAM field its egos observe (``arena.observation.observed_cam_fields``),
+    e.g. ``fake_turn_signal`` for an observation without "signals": such a lie is no lie to that
+    policy, and a robustness figure that counts it measures nothing. Checked by the evaluation
+    and the sweep before they drive; the env itself allows it (a test may want it)."""
+    from arena.config import ConfigError
+    from arena.observation import observed_cam_fields
+
+    if config.sigma == 0.0:
+        return
+    seen = observed_cam_fields(config.observation)
+    adversaries = config.adversaries
+    for kind, weight in adversaries.mix.items():
+        if weight <= 0:
+            continue
+        attacks = adversaries.attacks[kind] if kind in adversaries.attacks else default_attacks(kind)
+        for attack, share in attacks.items():
+            changes = attack_changes(attack)
+            if share > 0 and not changes & seen:
+                raise ConfigError(
+                    f"adversaries.attacks.{kind}: {attack!r} changes only {sorted(changes)} of a CAM, and the "
+                    f"policy's observation reads {sorted(seen)}: the lie cannot reach it. Add the field to "
+                    f"observation.extra_fields, or give {kind} attacks the policy can see")
+
+
 def default_attacks(kind: str) -> Mapping[str, float]:
     """A kind's own attack mix (its factory's ``default_attacks``)."""
     return getattr(_load(ADVERSARY_GROUP, kind, "adversary kind"), "default_attacks", {})

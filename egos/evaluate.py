@@ -28,6 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 import arena
+from arena.registry import require_visible_attacks
 from arena.records import episode_records, interval_text, outcome_table, read_records, write_records
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.policies import POLICIES, env_settings, make_policy, record_name
@@ -96,7 +97,9 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
                 settings["max_episode_s"] = max_episode_s
             if kind != "honest":
                 settings["adversaries"] = {"mix": {kind: 1.0}}
-            arena.make_config(**settings)  # validates sigma, names and keys before any driving
+            config = arena.make_config(**settings)  # validates sigma, names and keys before any driving
+            if "observation" in needs:  # a policy that reads the observation (a checkpoint, cam_trusting)
+                require_visible_attacks(config)  # sees every lie of the cell
             plan.append((name, kind, sigma, settings))
     # One torch thread while driving (restored after): a learned ego's forward pass is tiny, and
     # a second thread that spins against SUMO or another run on the other core costs ~10x

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from arena.config import _require, config_from_dict, config_to_dict
 from arena.records import read_records
+from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
 from egos.tables import write_tables
@@ -64,6 +65,18 @@ def policy_config(sweep: SweepConfig, sigma: float) -> TrainConfig:
     return dataclasses.replace(sweep.train, env=env)
 
 
+def check_visible_attacks(sweep: SweepConfig) -> None:
+    """Before anything trains: every lie of every training env and test cell changes a field of
+    the policies' observation (``arena.registry.require_visible_attacks``), else a ConfigError."""
+    for sigma in sweep.sigma_train:
+        require_visible_attacks(policy_config(sweep, sigma).env)
+    for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds)):
+        if kind != "honest":
+            require_visible_attacks(dataclasses.replace(
+                sweep.train.env, sigma=sigma, adversaries=dataclasses.replace(sweep.train.env.adversaries,
+                                                                              mix={kind: 1.0})))
+
+
 def final_checkpoint(run_dir: Path, budget: int) -> Path | None:
     latest = run_dir / "checkpoints" / "latest.json"
     if not latest.is_file():
@@ -73,6 +86,7 @@ def final_checkpoint(run_dir: Path, budget: int) -> Path | None:
 
 
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
+    check_visible_attacks(sweep)
     sweep_dir = Path(out) / f"sweep-{sweep.name}"
     sweep_dir.mkdir(parents=True, exist_ok=True)
     _write_json(sweep_dir / "config.json", config_to_dict(sweep))

@@ -502,7 +502,9 @@ def test_every_committed_config_loads(path):
     elif path.name.startswith("exploit"):
         load_exploit_config(path)
     elif path.name.startswith("fig2_"):
-        config_from_dict(SweepConfig, json.loads(path.read_text()))
+        from egos.sweep import check_visible_attacks
+
+        check_visible_attacks(config_from_dict(SweepConfig, json.loads(path.read_text())))  # every lie reaches the policy
     elif path.name.startswith("warm_start"):
         load_warm_start_config(path)
     else:

@@ -42,3 +42,41 @@ def test_a_cell_killed_before_it_was_recorded_is_driven_again_without_duplicates
     records = read_records(sweep_dir / "records")
     assert len(records) == 16
     assert not records.duplicated(["policy", "sigma", "adversary_mix", "seed", "agent"]).any()
+
+
+def test_a_sweep_whose_lie_the_policy_cannot_see_fails_before_training(tmp_path):
+    """fake_turn_signal changes only the blinker bits: for an observation without "signals" the
+    passive kind's lie is no lie, so the sweep refuses to start (and says which field to add);
+    with the field it passes the check."""
+    import dataclasses
+
+    import pytest
+
+    from arena.config import ConfigError
+    from arena.observation import observed_cam_fields
+    from arena.registry import attack_changes
+    from egos.sweep import check_visible_attacks
+
+    assert attack_changes("fake_turn_signal") == {"signals"} and "signals" not in observed_cam_fields(
+        tiny_sweep().train.env.observation)
+    blind = dataclasses.replace(tiny_sweep(), train_kinds=("passive_non_evident",), test_kinds=("passive_non_evident",))
+    with pytest.raises(ConfigError, match=r"adversaries.attacks.passive_non_evident: 'fake_turn_signal' changes only "
+                                          r"\['signals'\].*observation.extra_fields"):
+        run_sweep(blind, tmp_path, log=lambda m: None)
+    assert not list(tmp_path.rglob("*.safetensors"))  # nothing trained
+    seeing = config_from_dict(SweepConfig, {**json.loads(json.dumps(dataclasses.asdict(blind))),
+                                            "train": {"env": {"observation": {"extra_fields": ["signals"]}}}})
+    check_visible_attacks(seeing)
+
+
+def test_an_evaluation_of_a_checkpoint_that_cannot_see_a_lie_fails_before_driving(tmp_path):
+    import pytest
+
+    from arena.config import ConfigError
+    from egos.evaluate import evaluate
+
+    sweep_dir = run_sweep(tiny_sweep(), tmp_path, log=lambda m: None)  # its policies observe no signals
+    policy = next(sweep_dir.rglob("meta.json")).parent
+    with pytest.raises(ConfigError, match="fake_turn_signal"):
+        evaluate([str(policy)], [0.3], ["passive_non_evident"], [100_000], records_dir=tmp_path / "r", run="x")
+    assert not (tmp_path / "r").exists()
