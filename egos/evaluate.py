@@ -71,7 +71,7 @@ def sigma_train_of(policy_name: str) -> float:
 def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: list[int], *,
              scenario: str = arena.DEFAULT_SCENARIO, records_dir: str | Path, run: str,
              named_parts: bool = False, ego_arms: tuple[str, ...] | None = None,
-             max_episode_s: float | None = None) -> list[dict]:
+             max_episode_s: float | None = None, attack: str | None = None) -> list[dict]:
     """Drive every policy through every (kind, sigma) cell on ``seeds``; append the records.
 
     With ``named_parts`` each cell's records go to a part named after the cell, so driving a
@@ -79,6 +79,9 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
     ``ego_arms`` restricts the arms the egos start on (e.g. the minor road), as EnvConfig.ego_arms.
     ``max_episode_s`` [s] replaces every env's time limit (EnvConfig.max_episode_s): drives with a
     longer limit than the drive test's tell an ego that is slow from one that is stuck.
+    ``attack`` gives every adversary this one CAM attack instead of its kind's mix ("none": they
+    tell the truth and harm only by how they drive), so the harm of each lie can be measured
+    against the same seeds' truthful adversaries, drive by drive.
     """
     recorded_as: dict[str, str] = {}
     plan = []
@@ -97,6 +100,8 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
                 settings["max_episode_s"] = max_episode_s
             if kind != "honest":
                 settings["adversaries"] = {"mix": {kind: 1.0}}
+                if attack is not None:
+                    settings["adversaries"]["attacks"] = {kind: {} if attack == "none" else {attack: 1.0}}
             config = arena.make_config(**settings)  # validates sigma, names and keys before any driving
             if "observation" in needs:  # a policy that reads the observation (a checkpoint, cam_trusting)
                 require_visible_attacks(config)  # sees every lie of the cell
@@ -112,7 +117,7 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
                 rows = run_drive_tests(env, policy, seeds, run=run, progress=progress, sigma_train=sigma_train_of(name))
             finally:
                 env.close()
-            part = hashlib.sha1(f"{name}|{kind}|{sigma:g}|{seeds[0]}|{len(seeds)}".encode()).hexdigest() \
+            part = hashlib.sha1(f"{name}|{kind}|{sigma:g}|{seeds[0]}|{len(seeds)}|{attack}".encode()).hexdigest() \
                 if named_parts else None
             write_records(rows, records_dir, part=part)
     return [dict(policy=n, kind=k, sigma=s, settings=c) for n, k, s, c in plan]
@@ -149,6 +154,9 @@ def main(argv: list[str] | None = None) -> Path:
                         help="comma-separated arms the egos start on, e.g. N,S (cross_priority's minor road); default any")
     parser.add_argument("--max-episode-s", type=float, default=None,
                         help="time limit of each drive [s] (default: the env's, 60 s); a longer one tells slow from stuck")
+    parser.add_argument("--attack", default=None,
+                        help="one CAM attack for every adversary instead of its kind's mix (adversaries.attacks); "
+                             "'none': they tell the truth")
     parser.add_argument("--out", default="runs")
     args = parser.parse_args(argv)
     try:
@@ -170,17 +178,18 @@ def main(argv: list[str] | None = None) -> Path:
         run_dir.mkdir(parents=True, exist_ok=True)
         ego_arms = None if args.ego_arms is None else tuple(a.strip() for a in args.ego_arms.split(",") if a.strip())
         plan = evaluate(policies, sigmas, kinds, seeds, scenario=args.scenario, records_dir=records_dir, run=run,
-                        ego_arms=ego_arms, max_episode_s=args.max_episode_s)
+                        ego_arms=ego_arms, max_episode_s=args.max_episode_s, attack=args.attack)
     except ValueError as exc:  # a bad policy, sigma, kind or key: one clear message
         parser.error(str(exc))
     (run_dir / "config.json").write_text(json.dumps(
-        {"policies": policies, "split": args.split, "seeds": [seeds[0], seeds[-1]],
+        {"policies": policies, "split": args.split, "seeds": [seeds[0], seeds[-1]], "attack": args.attack,
          "cells": [{**p, "settings": arena.config_to_dict(arena.make_config(**p["settings"]))} for p in plan]},
         indent=2))
     records = read_records(records_dir)
     records["cell"] = cell_of(records)
     table = outcome_table(records, by=["policy", "cell", "sigma"])
-    print(f"\nDrive tests on {args.scenario}, {args.episodes} episodes per cell ({args.split} split, seeds "
+    lie = "" if args.attack is None else f", every adversary's CAM attack: {args.attack}"
+    print(f"\nDrive tests on {args.scenario}{lie}, {args.episodes} episodes per cell ({args.split} split, seeds "
           f"{seeds[0]}-{seeds[-1]}), {records['agent'].nunique()} egos per episode (95 % intervals clustered by "
           f"episode):\n")
     print(format_cells(table))

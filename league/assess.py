@@ -9,13 +9,13 @@ seeds so that every comparison pairs drive by drive. The egos assessed:
 
 * ``start``: the league's generation-0 start (``ego_learner.init``, e.g. the warm start's clone),
   when it has one;
-* ``ego@g0`` and the final league ego ``ego@g<G-1>`` (``RUN_DIR/checkpoints``);
+* every ego snapshot ``ego@g<g>`` (``RUN_DIR/checkpoints``), the last one the final league ego;
 * ``control_honest`` and ``control_scripted``: the same start fine-tuned for the same ego steps
   in honest traffic and against the scripted adversaries only (``league control``).
 
 For each of them
 
-1. its exploitability: a fresh best-response attacker trained against it alone with the same
+1. its exploitability (the start, ego@g0, the final ego and the controls): a fresh best-response attacker trained against it alone with the same
    budget for every ego (``league.exploit``, the config's ``attacker_steps``), on the same seeds
    as one scripted active-evident adversary and the interceptor (``RUN_DIR/assessment/exploit-<ego>``);
 2. each scripted adversary kind of the league at its ``scripted_sigma``;
@@ -35,6 +35,8 @@ import dataclasses
 import json
 import re
 from pathlib import Path
+
+from tqdm import tqdm
 
 from arena.records import read_records, write_records
 from arena.splits import split_seeds
@@ -59,9 +61,8 @@ def assessed_egos(run_dir: Path, controls: dict[str, str | Path]) -> dict[str, P
     init = config["ego_learner"].get("init")
     if init:
         egos["start"] = Path(init).resolve()
-    generations = config["generations"]
-    egos["ego@g0"] = (run_dir / "checkpoints" / "ego@g0").resolve()
-    egos[f"ego@g{generations - 1}"] = (run_dir / "checkpoints" / f"ego@g{generations - 1}").resolve()
+    for generation in range(config["generations"]):
+        egos[f"ego@g{generation}"] = (run_dir / "checkpoints" / f"ego@g{generation}").resolve()
     for name, path in controls.items():
         egos[name] = Path(path).resolve()
     for name, path in egos.items():
@@ -98,10 +99,22 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
                                               scripted_sigma=sigma, ego_name="ego@g0", attacker_name=path.name,
                                               run="assess")))
     todo = [(e, o, job) for e, o, job in jobs if not (records / f"part-{_part(e, o)}.parquet").is_file()]
-    results = pool.play_matches([job for *_, job in todo]) if pool is not None else [play_match(**job) for *_, job in todo]
-    for (ego, opponent, _), rows in zip(todo, results):
-        write_records(rows, records, part=_part(ego, opponent), extra_columns=LEAGUE_COLUMNS)
+    with tqdm(total=len(todo), desc="assess: matches", unit="match") as bar:
+        for ego in dict.fromkeys(e for e, _, _ in todo):  # one batch per ego: a kill loses at most one batch
+            batch = [(e, o, job) for e, o, job in todo if e == ego]
+            if pool is not None:
+                results = pool.play_matches([job for *_, job in batch], progress=bar)
+            else:
+                results = []
+                for *_, job in batch:
+                    results.append(play_match(**job))
+                    bar.update(1)
+            for (_, opponent, _), rows in zip(batch, results):
+                write_records(rows, records, part=_part(ego, opponent), extra_columns=LEAGUE_COLUMNS)
+    final = f"ego@g{league['generations'] - 1}"
     for name, path in egos.items():
+        if name.startswith("ego@g") and name not in ("ego@g0", final):
+            continue  # the snapshots in between: scripted kinds and honest traffic only
         folder = out / f"exploit-{name.replace('@', '_')}"
         if not (folder / "exploit.json").is_file():
             exploitability(str(path), config, folder, pool=pool)
@@ -109,7 +122,7 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
         for opponent in sorted({r["attacker"] for r in rows}):
             mine = [{**r, "policy": name, "attacker": f"exploit-{opponent}"} for r in rows if r["attacker"] == opponent]
             write_records(mine, records, part=_part(name, f"exploit-{opponent}"), extra_columns=LEAGUE_COLUMNS)
-    inputs = dict(egos=list(egos), final=f"ego@g{league['generations'] - 1}", attackers=[p.name for p in attackers],
+    inputs = dict(egos=list(egos), final=final, attackers=[p.name for p in attackers],
                   sigma=sigma, split=config.split, seeds=[int(s) for s in seeds], attacker_steps=config.attacker_steps)
     (out / "summarize.json").write_text(json.dumps(inputs, indent=2))
     return load_assessment(run_dir)

@@ -369,3 +369,23 @@ def test_evaluate_drives_on_one_thread_and_gives_the_callers_count_back(tmp_path
         th.set_num_threads(before)
 
 
+
+
+def test_evaluate_attack_gives_every_adversary_one_lie_or_none(tmp_path):
+    """--attack replaces the kinds' attack mix: with 'none' the passive adversaries tell the
+    truth (the env builds no CAM hook for them), with 'stale' every one of them sends stale CAMs;
+    the config records it, and an attack the kind refuses is one clear error."""
+    import arena
+    from egos.evaluate import main as evaluate_main
+
+    common = ["--policy", "cam_trusting", "--sigma", "0.3", "--kinds", "passive_non_evident", "--episodes", "1"]
+    for attack, hooks in (("none", set()), ("stale", {"Stale"})):
+        run_dir = evaluate_main(common + ["--attack", attack, "--out", str(tmp_path / attack)])
+        cell = json.loads((run_dir / "config.json").read_text())["cells"][0]
+        assert cell["settings"]["adversaries"]["attacks"] == {"passive_non_evident": {} if attack == "none" else {"stale": 1.0}}
+        env = arena.parallel_env(**{k: v for k, v in cell["settings"].items()})
+        env.reset(seed=0)
+        assert {type(h).__name__ for h in env.channel._hooks.values()} == hooks
+        env.close()
+    with pytest.raises(SystemExit):
+        evaluate_main(common + ["--attack", "eventual_stop", "--out", str(tmp_path / "bad")])

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from egos.checkpoint import read_meta
+from egos.checkpoint import checkpoint_role, read_meta
 from egos.policies import env_settings, make_policy
 
 ZOO = Path(__file__).parent.parent / "zoo"
@@ -28,6 +28,13 @@ def test_the_zoo_is_small_and_listed():
 def test_a_zoo_checkpoint_loads_and_drives_an_episode(path, make_env):
     meta = read_meta(path)
     assert json.loads((path / "meta.json").read_text())["weights_sha256"] == meta["weights_sha256"]
+    if checkpoint_role(meta) == "attacker":  # an attacker drives its agent against the clone, as league pit does
+        from league.matches import match_base_env, play_match
+
+        clone = str(ZOO / "teacher_d_clone")
+        rows = play_match(clone, str(path), [0], base_env=match_base_env(clone), scripted_sigma=0.0)
+        assert len(rows) == 2 and {r["attacker"] for r in rows} == {str(path)}
+        return
     env = make_env(**env_settings(str(path)))
     ego = make_policy(str(path), env, np.random.default_rng(0))  # checks the SHA-256 and the shapes
     observations, _ = env.reset(seed=0)
