@@ -389,3 +389,10 @@ def test_assess_measures_every_ego_on_the_same_seeds_and_the_report_shows_it(tin
     league_main(["report", str(tiny_run)])
     report = (tiny_run / "report" / "report.md").read_text()
     assert "## Assessment on the reporting split" in report and "control_scripted" in report
+
+
+def test_train_seed_flag_is_refused_on_resume(tiny_run, capsys):
+    """--seed picks a new league's seed; a resumed run keeps the one it started with."""
+    with pytest.raises(SystemExit):
+        league_main(["train", "--resume", str(tiny_run), "--seed", "1"])
+    assert "--seed: a resumed run keeps the seed it started with" in capsys.readouterr().err
