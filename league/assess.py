@@ -27,7 +27,8 @@ Every drive goes to ``RUN_DIR/assessment/records`` (column ``policy``: the asses
 ``attacker``: the opponent's; ``arena.records.read_records``), and the figures, computed from
 those records alone (:func:`summarize`), to ``RUN_DIR/assessment/assessment.json``, which
 ``league report`` shows. Killed, it resumes: an exploit run with its ``exploit.json`` and a
-match with its records part are not redone.
+match with its records part are not redone; resuming with another exploit config (episodes,
+split, budget, ...) is refused, so two assessments' records never mix.
 """
 from __future__ import annotations
 
@@ -78,8 +79,15 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
     records = out / "records"
     egos = assessed_egos(run_dir, controls)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps({"egos": {k: str(v) for k, v in egos.items()},
-                                                 "exploit": dataclasses.asdict(config)}, indent=2, default=list))
+    settings = json.loads(json.dumps({"egos": {k: str(v) for k, v in egos.items()},
+                                      "exploit": dataclasses.asdict(config)}, default=list))
+    if (out / "config.json").is_file():  # resuming: the records there must have been made the same way
+        before = json.loads((out / "config.json").read_text())
+        for field in sorted(set(before["exploit"]) | set(settings["exploit"])):
+            if field != "runtime" and before["exploit"].get(field) != settings["exploit"].get(field):
+                raise ValueError(f"{field}: {out} was made with {before['exploit'].get(field)!r}, not "
+                                 f"{settings['exploit'].get(field)!r}; assess again with the same config or move it away")
+    (out / "config.json").write_text(json.dumps(settings, indent=2))
     seeds = split_seeds(config.split, config.episodes, config.offset)
     sigma = league["scripted_sigma"]
     opponents = {f"scripted:{kind}": f"scripted:{kind}" for kind in league["scripted_attackers"]}

@@ -389,6 +389,12 @@ def test_assess_measures_every_ego_on_the_same_seeds_and_the_report_shows_it(tin
     league_main(["report", str(tiny_run)])
     report = (tiny_run / "report" / "report.md").read_text()
     assert "## Assessment on the reporting split" in report and "control_scripted" in report
+    capsys.readouterr()
+    config.write_text(json.dumps({**json.loads(config.read_text()), "episodes": 4}))
+    with pytest.raises(SystemExit):  # resuming with other settings would mix two assessments' records
+        league_main(["assess", str(tiny_run), "--control-honest", str(tiny_controls / "honest" / "ego"),
+                     "--config", str(config)])
+    assert "episodes: " in capsys.readouterr().err and part.stat().st_mtime_ns == before
 
 
 def test_train_seed_flag_is_refused_on_resume(tiny_run, capsys):
