@@ -3,9 +3,9 @@
     python benchmarks/episode_trace.py record benchmarks/episode_trace_reference.json
     python benchmarks/episode_trace.py compare benchmarks/episode_trace_reference.json
 
-Seven settings (default, both adversary kinds at sigma 0.3, a learned attacker, channel loss
-and latency at 5 Hz, the drop defence with extra observation fields, the near-miss reward
-terms), 12 seeded episodes each with seeded random actions; the SHA-256 of every observation,
+Eight settings (default, both adversary kinds at sigma 0.3, a learned attacker with each action
+space, channel loss and latency at 5 Hz, the drop defence with extra observation fields, the
+near-miss reward terms), 12 seeded episodes each with seeded random actions; the SHA-256 of every observation,
 reward, done flag, info and the channel's CAM log. ``compare`` prints ALL SAME or the settings
 that differ (and exits 1). Record only when a change is meant to change episodes, and say so
 in its commit.
@@ -17,7 +17,8 @@ def configs():
     yield "default", dict(n_egos=2)
     yield "sigma_ae", dict(n_egos=2, sigma=0.3, adversaries={"mix": {"active_evident": 1.0}})
     yield "sigma_pne", dict(n_egos=2, sigma=0.3, adversaries={"mix": {"passive_non_evident": 1.0}})
-    yield "attacker", dict(n_egos=1, attackers={"count": 1})
+    yield "attacker", dict(n_egos=1, attackers={"count": 1, "action": "speed_steps"})
+    yield "attacker_arrival", dict(n_egos=1, attackers={"count": 1, "action": "arrival"})
     yield "loss_latency", dict(n_egos=3, channel={"loss_prob": 0.2, "latency_s": 0.2, "rate_hz": 5.0})
     yield "defence", dict(n_egos=2, sigma=0.3, misbehaviour={"defence": "drop"}, observation={"extra_fields": ["heading", "signals", "present"]})
     yield "nearmiss_reward", dict(n_egos=2, reward={"near_miss": -1.0, "near_miss_event": -0.5})
