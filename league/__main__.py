@@ -73,14 +73,12 @@ def _train(args) -> Path:
     from league.rollouts import open_pool
     from league.run import League
 
-    pool = open_pool(config)
-    league = League(run_dir, config, pool=pool)
-    try:
-        league.run()
-    finally:
-        league.close()
-        if pool is not None:
-            pool.close()
+    with open_pool(config) as pool:
+        league = League(run_dir, config, pool=pool)
+        try:
+            league.run()
+        finally:
+            league.close()
     print()
     print(status_text(run_dir))
     print(f"\nLeague run: {run_dir.resolve()}")
@@ -130,12 +128,8 @@ def _exploit(args) -> dict:
     config = load_exploit_config(args.config, {"attacker_steps": args.steps, "episodes": args.episodes,
                                                "seed": args.seed, "split": args.split, "runtime.workers": args.workers})
     run_dir = Path(args.run_dir) if args.run_dir else Path(args.out) / f"exploit-{time.strftime('%Y%m%d-%H%M%S')}"
-    pool = open_pool(config)
-    try:
+    with open_pool(config) as pool:
         summary = exploitability(args.ego, config, run_dir, pool=pool)
-    finally:
-        if pool is not None:
-            pool.close()
     print(summary_text(summary))
     print(f"run folder: {run_dir.resolve()}  (exploit.json, records/, attacker/)")
     return summary
@@ -147,12 +141,8 @@ def _control(args) -> Path:
 
     config = config_from_dict(LeagueConfig, _config_data(args))
     run_dir = Path(args.run_dir) if args.run_dir else Path(args.out) / f"control-{args.traffic}-{time.strftime('%Y%m%d-%H%M%S')}"
-    pool = open_pool(config)
-    try:
+    with open_pool(config) as pool:
         final = run_control(config, args.traffic, run_dir, pool=pool)
-    finally:
-        if pool is not None:
-            pool.close()
     print(f"control ({args.traffic}): {config.generations} x {config.ego_steps} ego steps; checkpoint {final.resolve()}")
     return final
 
@@ -167,12 +157,8 @@ def _assess(args) -> dict:
                                               (CONTROL_SCRIPTED, args.control_scripted)) if path}
     for name, path in controls.items():
         check_spec(path, "ego")
-    pool = open_pool(config)
-    try:
+    with open_pool(config) as pool:
         summary = assess(args.run_dir, controls, config, pool=pool)
-    finally:
-        if pool is not None:
-            pool.close()
     print(summary_text(summary))
     print(f"assessment: {(Path(args.run_dir) / 'assessment').resolve()}  (assessment.json, records/)")
     return summary

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import re
 from pathlib import Path
 
 from tqdm import tqdm
@@ -44,20 +43,21 @@ from arena.splits import split_seeds
 from arena.stats import paired_difference, rate_interval
 from egos.checkpoint import read_meta
 from league.exploit import ExploitConfig, exploitability
-from league.matches import LEAGUE_COLUMNS, match_base_env, play_match
+from league.matches import LEAGUE_COLUMNS, match_base_env, part_name
+from league.rollouts import play_jobs
 
 HONEST = "scripted:none"
 ONE_ADVERSARY = "scripted:active_evident"  # the exploit runs' one-adversary baseline, as league exploit names it
-FINAL, CONTROL_HONEST, CONTROL_SCRIPTED = "final", "control_honest", "control_scripted"
+CONTROL_HONEST, CONTROL_SCRIPTED = "control_honest", "control_scripted"
 
 
 def _part(ego: str, opponent: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{ego}-vs-{opponent}")
+    return part_name(ego, "vs", opponent)
 
 
-def assessed_egos(run_dir: Path, controls: dict[str, str | Path]) -> dict[str, Path]:
-    """Name -> checkpoint folder of every ego assessed (see the module docstring)."""
-    config = json.loads((run_dir / "config.json").read_text())
+def assessed_egos(run_dir: Path, config: dict, controls: dict[str, str | Path]) -> dict[str, Path]:
+    """Name -> checkpoint folder of every ego assessed (see the module docstring); ``config`` is
+    the league run's resolved config."""
     egos: dict[str, Path] = {}
     init = config["ego_learner"].get("init")
     if init:
@@ -77,7 +77,7 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
     league = json.loads((run_dir / "config.json").read_text())
     out = run_dir / "assessment"
     records = out / "records"
-    egos = assessed_egos(run_dir, controls)
+    egos = assessed_egos(run_dir, league, controls)
     out.mkdir(parents=True, exist_ok=True)
     settings = json.loads(json.dumps({"egos": {k: str(v) for k, v in egos.items()},
                                       "exploit": dataclasses.asdict(config)}, default=list))
@@ -110,13 +110,7 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
     with tqdm(total=len(todo), desc="assess: matches", unit="match") as bar:
         for ego in dict.fromkeys(e for e, _, _ in todo):  # one batch per ego: a kill loses at most one batch
             batch = [(e, o, job) for e, o, job in todo if e == ego]
-            if pool is not None:
-                results = pool.play_matches([job for *_, job in batch], progress=bar)
-            else:
-                results = []
-                for *_, job in batch:
-                    results.append(play_match(**job))
-                    bar.update(1)
+            results = play_jobs([job for *_, job in batch], pool, progress=bar)
             for (_, opponent, _), rows in zip(batch, results):
                 write_records(rows, records, part=_part(ego, opponent), extra_columns=LEAGUE_COLUMNS)
     final = f"ego@g{league['generations'] - 1}"
@@ -152,12 +146,16 @@ def _rows(records, ego: str, attacker: str):
     return mine.sort_values(["seed", "agent"])
 
 
-def _rate(records, ego: str, attacker: str, column: str = "attack_success", outcome: str | None = None) -> dict | None:
+def _values(rows, outcome: str | None) -> list[bool]:
+    """Per drive: attack success, or whether it ended in ``outcome``."""
+    return (rows.outcome == outcome).tolist() if outcome else rows.attack_success.astype(bool).tolist()
+
+
+def _rate(records, ego: str, attacker: str, outcome: str | None = None) -> dict | None:
     rows = _rows(records, ego, attacker)
     if rows.empty:
         return None
-    values = (rows.outcome == outcome).tolist() if outcome else rows[column].astype(bool).tolist()
-    rate, low, high = rate_interval(values, rows.seed.tolist())
+    rate, low, high = rate_interval(_values(rows, outcome), rows.seed.tolist())
     return {"rate": rate, "low": low, "high": high, "drives": len(rows)}
 
 
@@ -167,8 +165,8 @@ def _paired(records, a: tuple[str, str], b: tuple[str, str], outcome: str | None
     shared = rows_a.index.intersection(rows_b.index)
     if not len(shared):
         return None
-    pick = (lambda r: (r.outcome == outcome).tolist()) if outcome else (lambda r: r.attack_success.astype(bool).tolist())
-    return paired_difference(pick(rows_a.loc[shared]), pick(rows_b.loc[shared]), [s for s, _ in shared])
+    return paired_difference(_values(rows_a.loc[shared], outcome), _values(rows_b.loc[shared], outcome),
+                             [s for s, _ in shared])
 
 
 def summarize(records, *, egos: list[str], final: str, attackers: list[str], sigma: float, split: str,

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import re
 from pathlib import Path
 from typing import Callable
 
@@ -37,6 +38,12 @@ from league.players import scripted_name
 
 LEAGUE_COLUMNS = ("attacker", "attack_success", "phase")  # record columns a match adds
 INTERCEPTOR = "interceptor"  # the scripted player that drives an attacker agent (see the module docstring)
+
+
+def part_name(*pieces: str) -> str:
+    """A records part name (``arena.records.write_records``) from player names and labels,
+    joined by "-", with anything but letters, digits, "_", "." and "-" replaced by "_"."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", "-".join(pieces))
 
 
 def drives_attacker_agent(spec: str) -> bool:

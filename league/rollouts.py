@@ -22,6 +22,7 @@ otherwise a local Ray starts with this machine's cores.
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import time
@@ -41,11 +42,33 @@ def _ray():
     return ray
 
 
+@contextlib.contextmanager
 def open_pool(config):
-    """A :class:`WorkerPool` for ``config.runtime.workers`` actors, or None for in-process (0 workers)."""
+    """``with open_pool(config) as pool``: a :class:`WorkerPool` of ``config.runtime.workers``
+    actors, closed on leaving, or None for in-process (0 workers)."""
     if config.runtime.workers == 0:
-        return None
-    return WorkerPool(config.runtime.workers, address=config.runtime.ray_address)
+        yield None
+        return
+    pool = WorkerPool(config.runtime.workers, address=config.runtime.ray_address)
+    try:
+        yield pool
+    finally:
+        pool.close()
+
+
+def play_jobs(jobs: list[dict], pool=None, progress=None) -> list[list[dict]]:
+    """Every match's drive records (``league.matches.play_match`` keyword sets), on ``pool``'s
+    actors or, with None, one after another in this process; ``progress`` advances per match."""
+    if pool is not None:
+        return pool.play_matches(jobs, progress=progress)
+    from league.matches import play_match
+
+    results = []
+    for job in jobs:
+        results.append(play_match(**job))
+        if progress is not None:
+            progress.update(1)
+    return results
 
 
 class _Worker:

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import re
 import time
 from pathlib import Path
 
@@ -45,8 +44,8 @@ from egos.policies import make_policy
 from egos.threads import torch_threads
 from league import payoff as payoff_table
 from league.config import LeagueConfig
-from league.matches import LEAGUE_COLUMNS, Opponents, RoleView, play_match
-from league.rollouts import RayPPO
+from league.matches import LEAGUE_COLUMNS, Opponents, RoleView, part_name
+from league.rollouts import RayPPO, play_jobs
 from league.matchmaking import opponent_distribution
 from league.players import Player, fixed_members, snapshot
 from league.store import LeagueStore
@@ -175,25 +174,15 @@ class League:
                      root=str(self.run_dir), ego_name=e.name, attacker_name=a.name, run=f"phase{phase}")
                 for e, a in pairs]
         with tqdm(total=len(jobs), desc=f"phase {phase}: evaluate {snap.name}", unit="match") as bar:
-            if self.pool is not None:
-                results = self.pool.play_matches(jobs, progress=bar)
-            else:
-                results = []
-                for job in jobs:
-                    results.append(play_match(**job))
-                    bar.update(1)
+            results = play_jobs(jobs, self.pool, progress=bar)
         matches = []
         for (e, a), rows in zip(pairs, results):
             for row in rows:
                 row["phase"] = phase
-            write_records(rows, self.run_dir / "records", part=_part_name(phase, e.name, a.name),
+            write_records(rows, self.run_dir / "records", part=part_name(f"phase{phase:03d}", e.name, "vs", a.name),
                           extra_columns=LEAGUE_COLUMNS)
             matches.append({"ego": e.name, "attacker": a.name, **summarize(rows)})
         return matches
-
-
-def _part_name(phase: int, ego: str, attacker: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", f"phase{phase:03d}-{ego}-vs-{attacker}")
 
 
 def train_role(role: str, learner, opponents: Opponents, steps: int, *, seed: int, base_env, scripted_sigma: float,

@@ -24,15 +24,11 @@ from league.run import train_role
 
 def main(learning_rate: float, steps: int, run_dir: Path) -> None:
     config = load_league_config("configs/league_medium.json", {"ego_learner.ppo.learning_rate": learning_rate})
-    pool = open_pool(config)
-    try:
+    with open_pool(config) as pool:
         train_role("ego", config.ego_learner, Opponents(("scripted:interceptor", "scripted:none"), (0.8, 0.2)), steps,
                    seed=7, base_env=config.env, scripted_sigma=config.scripted_sigma, runtime=config.runtime,
                    pool=pool, root=run_dir, checkpoint=run_dir / "ego", name="probe",
                    config={"probe": [learning_rate, steps], **json.loads(json.dumps(config_to_dict(config)))})
-    finally:
-        if pool is not None:
-            pool.close()
 
 
 if __name__ == "__main__":
