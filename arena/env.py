@@ -103,8 +103,7 @@ class IntersectionEnv(ParallelEnv):
             raise ConfigError('observation.extra_fields: "suspicion" needs misbehaviour.defence="suspicion"')
         if config.sigma > 0.0 or config.adversaries != AdversaryConfig():
             registry.validate(config.adversaries)
-        attacks = config.adversaries.attacks
-        self._attack_mixes = {kind: dict(attacks[kind] if kind in attacks else registry.default_attacks(kind))
+        self._attack_mixes = {kind: dict(registry.attack_mix(config.adversaries, kind))
                               for kind in config.adversaries.mix} if config.sigma > 0.0 else {}
         self.zone_radius_m = config.zone_radius_m or self.scenario.zone_radius_m
         if self.zone_radius_m >= self.scenario.approach_length_m - 5.0:

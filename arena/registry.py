@@ -116,7 +116,7 @@ def validate(config) -> None:
     for kind in config.mix:
         factory = _load(ADVERSARY_GROUP, kind, "adversary kind")
         _params(factory, config.kind_params.get(kind, {}), f"adversaries.kind_params.{kind}.")
-        for attack in config.attacks[kind] if kind in config.attacks else default_attacks(kind):
+        for attack in attack_mix(config, kind):
             attack_factory = _load(ATTACK_GROUP, attack, "CAM attack")
             attack_params = _params(attack_factory, config.attack_params.get(attack, {}),
                                     f"adversaries.attack_params.{attack}.")
@@ -149,14 +149,19 @@ def require_visible_attacks(config) -> None:
     for kind, weight in adversaries.mix.items():
         if weight <= 0:
             continue
-        attacks = adversaries.attacks[kind] if kind in adversaries.attacks else default_attacks(kind)
-        for attack, share in attacks.items():
+        for attack, share in attack_mix(adversaries, kind).items():
             changes = attack_changes(attack)
             if share > 0 and not changes & seen:
                 raise ConfigError(
                     f"adversaries.attacks.{kind}: {attack!r} changes only {sorted(changes)} of a CAM, and the "
                     f"policy's observation reads {sorted(seen)}: the lie cannot reach it. Add the field to "
                     f"observation.extra_fields, or give {kind} attacks the policy can see")
+
+
+def attack_mix(config, kind: str) -> Mapping[str, float]:
+    """The CAM attacks (name -> weight) that ``kind``'s adversaries draw from under an
+    AdversaryConfig: its entry in ``config.attacks`` (``{}``: they tell the truth), else the kind's own."""
+    return config.attacks[kind] if kind in config.attacks else default_attacks(kind)
 
 
 def default_attacks(kind: str) -> Mapping[str, float]:

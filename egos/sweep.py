@@ -17,7 +17,7 @@ import json
 import os
 from pathlib import Path
 
-from arena.config import _require, config_from_dict, config_to_dict
+from arena.config import EnvConfig, _require, config_from_dict, config_to_dict
 from arena.records import read_records
 from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
@@ -58,11 +58,14 @@ def _write_json(path: Path, data) -> None:
     os.replace(tmp, path)
 
 
+def _env_against(sweep: SweepConfig, sigma: float, kinds) -> EnvConfig:
+    """The sweep's env with ``kinds`` (equal weights) at adversary share ``sigma``."""
+    return dataclasses.replace(sweep.train.env, sigma=sigma,
+                               adversaries=dataclasses.replace(sweep.train.env.adversaries, mix={k: 1.0 for k in kinds}))
+
+
 def policy_config(sweep: SweepConfig, sigma: float) -> TrainConfig:
-    env = dataclasses.replace(sweep.train.env, sigma=sigma,
-                              adversaries=dataclasses.replace(sweep.train.env.adversaries,
-                                                              mix={k: 1.0 for k in sweep.train_kinds}))
-    return dataclasses.replace(sweep.train, env=env)
+    return dataclasses.replace(sweep.train, env=_env_against(sweep, sigma, sweep.train_kinds))
 
 
 def check_visible_attacks(sweep: SweepConfig) -> None:
@@ -72,9 +75,7 @@ def check_visible_attacks(sweep: SweepConfig) -> None:
         require_visible_attacks(policy_config(sweep, sigma).env)
     for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds)):
         if kind != "honest":
-            require_visible_attacks(dataclasses.replace(
-                sweep.train.env, sigma=sigma, adversaries=dataclasses.replace(sweep.train.env.adversaries,
-                                                                              mix={kind: 1.0})))
+            require_visible_attacks(_env_against(sweep, sigma, [kind]))
 
 
 def final_checkpoint(run_dir: Path, budget: int) -> Path | None:
