@@ -33,7 +33,7 @@ from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
 from arena.splits import draw_training_seed
-from egos.inference import sample_actions
+from egos.inference import Sampler
 from egos.threads import torch_threads
 
 
@@ -132,13 +132,13 @@ class ColumnCollector(EpisodeDriver):
         columns: list[list[tuple]] = [[] for _ in self.slots]
         tails: list[tuple | None] = [None] * len(self.slots)
         penv = self.parallel_env
+        sample = Sampler(policy)  # the weights stay fixed during a rollout
         while min(len(c) for c in columns) < n_steps:
             if self._observations is None or not penv.agents:
                 self._new_episode()
             live = list(penv.agents)
             batch = np.stack([self._observations[a] for a in live])
-            actions, values, log_probs = sample_actions(policy, obs_as_tensor(batch, device))
-            actions = actions.cpu().numpy()
+            actions, values, log_probs = sample(batch)
             new_obs, rewards, terminations, truncations, infos = penv.step(
                 {a: int(actions[i]) for i, a in enumerate(live)})
             recorded = 0
