@@ -96,7 +96,7 @@ def split_ppo(stats: pstats.Stats, total: float) -> dict:
     cloning = inclusive(stats, ("egos/learner.py", "loss"))
     teacher = inclusive(stats, ("egos/rule_based.py", "act"))
     # the collector's own forward passes (those inside the update are the update's)
-    forward = called_from(stats, ("egos/inference.py", "sample_actions"), ("egos/marl.py", "collect")) + \
+    forward = called_from(stats, ("egos/inference.py", "__call__"), ("egos/marl.py", "collect")) + \
         called_from(stats, ("torch/nn/modules/module.py", "_wrapped_call_impl"), ("egos/marl.py", "collect")) + \
         called_from(stats, ("stable_baselines3/common/policies.py", "predict_values"), ("egos/marl.py", "collect"))
     collector = inclusive(stats, ("egos/marl.py", "collect")) - called_from(
