@@ -13,7 +13,8 @@ validation each call). Two paths:
 * :class:`Sampler` is ``policy(obs)`` for the rollouts PPO learns from: the same network
   evaluated in numpy on views of the policy's own parameters (``Tensor.numpy()`` shares
   memory, so it sees every in-place optimizer step and ``load_state_dict``), about a third of
-  the torch path's time for a batch of two (``benchmarks/training_throughput.py``). Its
+  the torch path's time for a batch of two (88 against 286 µs per call here; plain PPO 1.5
+  times as fast, ``benchmarks/README.md``). Its
   log-probabilities and values equal SB3's to float rounding (numpy's and torch's matrix
   products may round the last bit differently), and its actions are ``Categorical.sample``'s
   own draw, ``torch.multinomial`` from torch's global generator (which SB3's ``seed`` sets) on
