@@ -12,9 +12,9 @@ validation each call). Two paths:
   test's numbers are SB3's own.
 * :class:`Sampler` is ``policy(obs)`` for the rollouts PPO learns from: the same network
   evaluated in numpy on views of the policy's own parameters (``Tensor.numpy()`` shares
-  memory, so it sees every in-place optimizer step and ``load_state_dict``), about a third of
-  the torch path's time for a batch of two (88 against 286 µs per call here; plain PPO 1.5
-  times as fast, ``benchmarks/README.md``). Its
+  memory, so it sees every in-place optimizer step and ``load_state_dict``), 0.28 of the time
+  of SB3's ``policy(obs)`` for a batch of two here, and plain PPO 1.5 times as fast as with
+  the earlier torch sampler (``benchmarks/training_throughput.py``, ``benchmarks/README.md``). Its
   log-probabilities and values equal SB3's to float rounding (numpy's and torch's matrix
   products may round the last bit differently), and its actions are ``Categorical.sample``'s
   own draw, ``torch.multinomial`` from torch's global generator (which SB3's ``seed`` sets) on
@@ -24,7 +24,7 @@ validation each call). Two paths:
 
 A policy the numpy path does not know (an extractor other than SB3's flatten or
 ``egos.extractors.SlotSetExtractor``, activations other than ReLU and tanh, continuous
-actions) falls back to SB3's ``policy(obs)``.
+actions, parameters on a GPU) falls back to SB3's ``policy(obs)``.
 """
 from __future__ import annotations
 
@@ -136,7 +136,7 @@ class Sampler:
     def __init__(self, policy) -> None:
         self.policy = policy
         self.numpy = False
-        if not _fast(policy):
+        if not _fast(policy) or policy.device.type != "cpu":  # numpy views need the parameters in host memory
             return
         try:
             if policy.share_features_extractor:
