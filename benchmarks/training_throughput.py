@@ -14,7 +14,9 @@ Measures agent steps per second (one per ego per decision, 2 egos) of
    without stored demonstrations (the zoo keeps none), on that config's env;
 
 each learner after a warm-up of two rollouts and updates, and prints each learner's ratio to
-the bare env of its own env settings. ``--json`` prints one JSON object.
+the bare env of its own env settings; and one rollout forward pass for two egos (plain PPO's
+policy on real observations) through ``egos.inference.Sampler`` against SB3's ``policy(obs)``
+(the baseline), in µs per call. ``--json`` prints one JSON object.
 """
 from __future__ import annotations
 
@@ -47,6 +49,32 @@ def env_only(env, steps: int) -> float:
 def ppo(env, steps: int) -> float:
     model = SharedPPO(env, n_steps=512, batch_size=256, n_epochs=5, seed=0)
     return learning_rate(model, 512 * 2, steps)
+
+
+def sampler_call_us(env, calls: int = 3000) -> tuple[float, float]:
+    """(Sampler, SB3's policy(obs)) µs per rollout forward pass for two egos, plain PPO's policy."""
+    import torch as th
+
+    from egos.inference import Sampler
+
+    policy = SharedPPO(env, seed=0).policy
+    observations, _ = env.reset(seed=0)
+    batch = np.stack([observations[a] for a in env.agents])
+    sample = Sampler(policy)
+
+    def sb3():
+        with th.no_grad():
+            policy(th.as_tensor(batch))
+
+    timings = []
+    for call in (lambda: sample(batch), sb3):
+        for _ in range(100):
+            call()
+        start = time.perf_counter()
+        for _ in range(calls):
+            call()
+        timings.append((time.perf_counter() - start) / calls * 1e6)
+    return timings[0], timings[1]
 
 
 def learning_rate(model, warm_up: int, steps: int) -> float:
@@ -91,12 +119,14 @@ def main(argv=None) -> dict:
             env_only(env, 2_000)  # warm-up
             baseline = env_only(env, args.steps)
             learning = ppo(env, args.steps)
+            sampler_us, sb3_us = sampler_call_us(env)
     finally:
         env.close()
     cloning_env, cloning = ppo_with_cloning(args.steps)
     result = {"env_agent_steps_per_s": baseline, "ppo_agent_steps_per_s": learning, "ppo_over_env": learning / baseline,
               "fine_tune_env_agent_steps_per_s": cloning_env, "ppo_cloning_agent_steps_per_s": cloning,
-              "ppo_cloning_over_env": cloning / cloning_env}
+              "ppo_cloning_over_env": cloning / cloning_env,
+              "sampler_call_us": sampler_us, "sb3_policy_call_us": sb3_us, "sampler_over_sb3": sampler_us / sb3_us}
     if args.json:
         print(json.dumps(result))
     else:
@@ -104,6 +134,8 @@ def main(argv=None) -> dict:
         print(f"plain SharedPPO learning                 {learning:8.0f} agent steps/s   ratio {learning / baseline:.2f}")
         print(f"fine-tune env alone (random actions)     {cloning_env:8.0f} agent steps/s")
         print(f"PPO with the cloning loss learning       {cloning:8.0f} agent steps/s   ratio {cloning / cloning_env:.2f}")
+        print(f"rollout forward pass, SB3's policy(obs)  {sb3_us:8.1f} µs per call")
+        print(f"rollout forward pass, egos Sampler       {sampler_us:8.1f} µs per call      ratio {sampler_us / sb3_us:.2f}")
     return result
 
 
