@@ -1,6 +1,6 @@
 """Training throughput of the shared-policy PPO ego, against the bare env in the same run.
 
-    python benchmarks/training_throughput.py [--steps 20000] [--json]
+    python benchmarks/training_throughput.py [--steps 4096] [--rounds 4] [--json]
 
 Measures agent steps per second (one per ego per decision, 2 egos) of
 
@@ -13,8 +13,11 @@ Measures agent steps per second (one per ego per decision, 2 egos) of
    every rollout state), started from ``zoo/teacher_d_clone`` without the critic warm-up and
    without stored demonstrations (the zoo keeps none), on that config's env;
 
-each learner after a warm-up of two rollouts and updates, and prints each learner's ratio to
-the bare env of its own env settings; and one rollout forward pass for two egos (plain PPO's
+each learner after a warm-up of two rollouts and updates. The env alone and its learner take
+turns on the same env, ``--rounds`` times ``--steps`` agent steps each, and each ratio is the
+learner's total rate over the env's: this host's speed drifts by up to 1.4 times within
+minutes, and single back-to-back measurements moved the ratio by as much (plain PPO 0.52 and
+0.76 in two runs of the same code). Then one rollout forward pass for two egos (plain PPO's
 policy on real observations) through ``egos.inference.Sampler`` against SB3's ``policy(obs)``
 (the baseline), in µs per call. ``--json`` prints one JSON object.
 """
@@ -33,9 +36,10 @@ from egos.marl import SharedPPO
 ROOT = Path(__file__).parent.parent
 
 
-def env_only(env, steps: int) -> float:
+def env_only(env, steps: int) -> int:
+    """Drive at least ``steps`` agent steps with random actions from a fresh episode; the count driven."""
     rng = np.random.default_rng(0)
-    done, start = 0, time.perf_counter()
+    done = 0
     env.reset(seed=0)
     while done < steps:
         if not env.agents:
@@ -43,12 +47,11 @@ def env_only(env, steps: int) -> float:
         actions = {a: int(rng.integers(3)) for a in env.agents}
         env.step(actions)
         done += len(actions)
-    return done / (time.perf_counter() - start)
+    return done
 
 
-def ppo(env, steps: int) -> float:
-    model = SharedPPO(env, n_steps=512, batch_size=256, n_epochs=5, seed=0)
-    return learning_rate(model, 512 * 2, steps)
+def plain_ppo(env):
+    return SharedPPO(env, n_steps=512, batch_size=256, n_epochs=5, seed=0)
 
 
 def sampler_call_us(env, calls: int = 3000) -> tuple[float, float]:
@@ -77,15 +80,29 @@ def sampler_call_us(env, calls: int = 3000) -> tuple[float, float]:
     return timings[0], timings[1]
 
 
-def learning_rate(model, warm_up: int, steps: int) -> float:
+def interleaved(env, model, warm_up: int, steps: int, rounds: int) -> tuple[float, float, list[float]]:
+    """(env alone, learner) agent steps/s over ``rounds`` turns of ``steps`` each on ``env``, and
+    each round's ratio. The learner starts a new episode after each turn of the env alone."""
     model.learn(total_timesteps=warm_up)  # imports, kernels, first updates
-    start, before = time.perf_counter(), model.num_timesteps
-    model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    return (model.num_timesteps - before) / (time.perf_counter() - start)
+    env_s = learn_s = 0.0
+    env_steps = learn_steps = 0
+    ratios = []
+    for _ in range(rounds):
+        start = time.perf_counter()
+        done = env_only(env, steps)
+        turn_env = time.perf_counter() - start
+        model.collector._observations = None  # env_only left the env in an episode of its own
+        start, before = time.perf_counter(), model.num_timesteps
+        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        turn_learn = time.perf_counter() - start
+        learned = model.num_timesteps - before
+        ratios.append((learned / turn_learn) / (done / turn_env))
+        env_s, learn_s, env_steps, learn_steps = env_s + turn_env, learn_s + turn_learn, env_steps + done, learn_steps + learned
+    return env_steps / env_s, learn_steps / learn_s, ratios
 
 
-def ppo_with_cloning(steps: int) -> tuple[float, float]:
-    """(bare env, learner) agent steps/s on configs/fine_tune.json's env."""
+def ppo_with_cloning(steps: int, rounds: int) -> tuple[float, float, list[float]]:
+    """(bare env, learner) agent steps/s and per-round ratios on configs/fine_tune.json's env."""
     from egos.learner import make_learner
     from egos.threads import torch_threads
     from egos.train import load_config, make_teacher
@@ -97,18 +114,17 @@ def ppo_with_cloning(steps: int) -> tuple[float, float]:
     try:
         with torch_threads(1):
             env_only(env, 2_000)
-            baseline = env_only(env, steps)
             model = make_learner(config.learner, env, seed=0, layout=env.layout.describe(), runtime=config.runtime,
                                  teacher=make_teacher(config.learner.cloning.teacher, env))
-            learning = learning_rate(model, 2 * 2 * config.learner.ppo.n_steps, steps)
+            return interleaved(env, model, 2 * 2 * config.learner.ppo.n_steps, steps, rounds)
     finally:
         env.close()
-    return baseline, learning
 
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=20_000, help="agent steps for each measurement")
+    parser.add_argument("--steps", type=int, default=4096, help="agent steps of each turn")
+    parser.add_argument("--rounds", type=int, default=4, help="turns of the env alone and of each learner")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     from egos.threads import torch_threads
@@ -117,23 +133,27 @@ def main(argv=None) -> dict:
     try:
         with torch_threads(1):  # as egos.train drives (its updates take runtime.update_threads)
             env_only(env, 2_000)  # warm-up
-            baseline = env_only(env, args.steps)
-            learning = ppo(env, args.steps)
+            baseline, learning, ratios = interleaved(env, plain_ppo(env), 512 * 2, args.steps, args.rounds)
             sampler_us, sb3_us = sampler_call_us(env)
     finally:
         env.close()
-    cloning_env, cloning = ppo_with_cloning(args.steps)
+    cloning_env, cloning, cloning_ratios = ppo_with_cloning(args.steps, args.rounds)
     result = {"env_agent_steps_per_s": baseline, "ppo_agent_steps_per_s": learning, "ppo_over_env": learning / baseline,
+              "ppo_over_env_each_round": ratios,
               "fine_tune_env_agent_steps_per_s": cloning_env, "ppo_cloning_agent_steps_per_s": cloning,
-              "ppo_cloning_over_env": cloning / cloning_env,
+              "ppo_cloning_over_env": cloning / cloning_env, "ppo_cloning_over_env_each_round": cloning_ratios,
               "sampler_call_us": sampler_us, "sb3_policy_call_us": sb3_us, "sampler_over_sb3": sampler_us / sb3_us}
     if args.json:
         print(json.dumps(result))
     else:
+        def rounds_text(values):
+            return "(rounds " + " ".join(f"{v:.2f}" for v in values) + ")"
         print(f"default env alone (random actions)       {baseline:8.0f} agent steps/s")
-        print(f"plain SharedPPO learning                 {learning:8.0f} agent steps/s   ratio {learning / baseline:.2f}")
+        print(f"plain SharedPPO learning                 {learning:8.0f} agent steps/s   ratio {learning / baseline:.2f} "
+              + rounds_text(ratios))
         print(f"fine-tune env alone (random actions)     {cloning_env:8.0f} agent steps/s")
-        print(f"PPO with the cloning loss learning       {cloning:8.0f} agent steps/s   ratio {cloning / cloning_env:.2f}")
+        print(f"PPO with the cloning loss learning       {cloning:8.0f} agent steps/s   ratio {cloning / cloning_env:.2f} "
+              + rounds_text(cloning_ratios))
         print(f"rollout forward pass, SB3's policy(obs)  {sb3_us:8.1f} µs per call")
         print(f"rollout forward pass, egos Sampler       {sampler_us:8.1f} µs per call      ratio {sampler_us / sb3_us:.2f}")
     return result

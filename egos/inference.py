@@ -20,7 +20,10 @@ validation each call). Two paths:
   own draw, ``torch.multinomial`` from torch's global generator (which SB3's ``seed`` sets) on
   those probabilities: a seeded run repeats exactly, and it draws SB3's actions except where
   a draw falls within that rounding of a boundary between two actions.
-  ``tests/test_inference.py`` checks both.
+  ``tests/test_inference.py`` checks both. A rollout step asks only for the actor's part
+  (:meth:`Sampler.act`); the critic's values, which never steer the drive, come from one
+  batched pass over the whole rollout at its end (:meth:`Sampler.values`), instead of a
+  small pass per step.
 
 A policy the numpy path does not know (an extractor other than SB3's flatten or
 ``egos.extractors.SlotSetExtractor``, activations other than ReLU and tanh, continuous
@@ -151,15 +154,32 @@ class Sampler:
         self.numpy = True
 
     def __call__(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(actions, values, log-probabilities): :meth:`act` and :meth:`values` of one batch."""
+        actions, log_probs = self.act(observations)
+        return actions, self.values(observations), log_probs
+
+    def act(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(actions, log-probabilities) of a batch: the actor alone, as a rollout step needs it."""
         obs = np.asarray(observations, dtype=np.float32)
         if not self.numpy:
             with th.no_grad():
-                actions, values, log_probs = self.policy(th.as_tensor(obs, device=self.policy.device))
-            return actions.cpu().numpy(), values.cpu().numpy().reshape(-1), log_probs.cpu().numpy()
+                distribution = self.policy.get_distribution(th.as_tensor(obs, device=self.policy.device))
+                actions = distribution.get_actions()
+                log_probs = distribution.log_prob(actions)
+            return actions.cpu().numpy(), log_probs.cpu().numpy()
         logits = _run(self.actor, self.pi_features(obs))
         shifted = logits - logits.max(axis=1, keepdims=True)
         log_p = shifted - np.log(np.exp(shifted).sum(axis=1, keepdims=True))  # Categorical's normalisation
         # Categorical.sample's own draw: torch.multinomial on the probabilities, from torch's generator
         actions = th.multinomial(th.from_numpy(np.exp(log_p)), 1, True).numpy()[:, 0]
-        values = _run(self.critic, self.vf_features(obs)).reshape(-1)
-        return actions, values, log_p[np.arange(len(obs)), actions]
+        return actions, log_p[np.arange(len(obs)), actions]
+
+    def values(self, observations: np.ndarray) -> np.ndarray:
+        """The critic's values of a batch, shape (n,). Values never steer the drive, so a rollout
+        asks for them once, for all of its observations together, after the drive (one batched
+        pass instead of one small one per step)."""
+        obs = np.asarray(observations, dtype=np.float32)
+        if not self.numpy:
+            with th.no_grad():
+                return self.policy.predict_values(th.as_tensor(obs, device=self.policy.device)).cpu().numpy().reshape(-1)
+        return _run(self.critic, self.vf_features(obs)).reshape(-1)

@@ -128,6 +128,8 @@ class ColumnCollector(EpisodeDriver):
         Returns (columns, tails) or None if ``on_step`` (called with the transitions recorded at
         each env step) asked to stop: a column is a list of (observation, action, reward, episode
         start, value, log prob), a tail the (next observation, done) after its last transition.
+        The values come from one batched critic pass per column after the drive (they do not
+        steer it).
         """
         columns: list[list[tuple]] = [[] for _ in self.slots]
         tails: list[tuple | None] = [None] * len(self.slots)
@@ -138,7 +140,7 @@ class ColumnCollector(EpisodeDriver):
                 self._new_episode()
             live = list(penv.agents)
             batch = np.stack([self._observations[a] for a in live])
-            actions, values, log_probs = sample(batch)
+            actions, log_probs = sample.act(batch)
             new_obs, rewards, terminations, truncations, infos = penv.step(
                 {a: int(actions[i]) for i, a in enumerate(live)})
             recorded = 0
@@ -153,7 +155,7 @@ class ColumnCollector(EpisodeDriver):
                         tail_value = policy.predict_values(obs_as_tensor(new_obs[agent][None], device))
                     learn_reward += gamma * float(tail_value[0, 0])
                 if len(columns[k]) < n_steps:
-                    columns[k].append((batch[i], actions[i], learn_reward, self._starts[agent], values[i], log_probs[i]))
+                    columns[k].append((batch[i], actions[i], learn_reward, self._starts[agent], log_probs[i]))
                     recorded += 1
                     if on_transition is not None:
                         on_transition(agent, batch[i], int(actions[i]), reward, done)
@@ -163,6 +165,9 @@ class ColumnCollector(EpisodeDriver):
             self._observations = new_obs
             if on_step is not None and not on_step(recorded):
                 return None
+        for k, column in enumerate(columns):  # the critic's values, one batched pass per column
+            values = sample.values(np.stack([t[0] for t in column]))
+            columns[k] = [(o, a, r, s, v, lp) for (o, a, r, s, lp), v in zip(column, values)]
         return columns, tails
 
 

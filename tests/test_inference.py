@@ -107,3 +107,20 @@ def test_sampler_falls_back_to_sb3_for_layers_it_does_not_know(make_env):
         expected = policy(th.as_tensor(batch))
     assert np.array_equal(actions, expected[0].numpy()) and np.array_equal(values, expected[1].numpy().reshape(-1))
     assert np.array_equal(log_probs, expected[2].numpy())
+
+
+def test_collected_values_are_the_critics_for_each_stored_observation(make_env):
+    """The collector asks the critic once per column after the drive: each stored value is the
+    critic's value of that transition's own observation (SB3's predict_values, to rounding)."""
+    from egos.marl import ColumnCollector
+
+    env = make_env(n_egos=2, observation=OBSERVATION)
+    learner = config_from_dict(LearnerConfig, {"ppo": NETWORKS[1]})
+    policy = make_learner(learner, env, seed=3, layout=env.layout.describe()).policy
+    columns, _ = ColumnCollector(env, episode_seed=5).collect(policy, 40, 0.99, "cpu")
+    for column in columns:
+        observations = np.stack([t[0] for t in column])
+        with th.no_grad():
+            expected = policy.predict_values(th.as_tensor(observations)).numpy().reshape(-1)
+        np.testing.assert_allclose([t[4] for t in column], expected, rtol=1e-5, atol=1e-6)
+        assert len(set(np.round(expected, 6).tolist())) > 1  # the observations differ, and so do their values
