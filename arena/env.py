@@ -48,7 +48,7 @@ from arena.junction import movement_edges, net_geometry
 from arena.observation import ObservationLayout
 from arena.population import Population, assign_adversaries, attacker_ids, ego_ids, sample_population
 from arena.scenario import load_scenario
-from arena.scoring import closeness, drive_test_score
+from arena.scoring import drive_test_score
 from arena.sumo import STEP_LENGTH_S, SumoSimulation, VehicleStates
 
 EGO_SPEED_MODE = 0b100110  # bits 1, 2: respect accel/decel limits; bit 5: ignore right of way in the junction
@@ -226,6 +226,7 @@ class IntersectionEnv(ParallelEnv):
         self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id, index=k)
                         for k, v in enumerate(population.egos)}
         self._minima = PairMinima(len(self._tracks), len(population.vehicles))
+        self._closeness_key = None  # the (ego index, state row) pairs that _closeness_rows holds
         self._attackers = {v.vehicle_id: AttackerTrack(v.vehicle_id, v.route_id, v.attack)
                            for v in population.attackers}
         self._collisions: list[dict] = []
@@ -585,18 +586,21 @@ class IntersectionEnv(ParallelEnv):
         and cannot meet within the TTC horizon. The ego's overall minimum gap also takes the
         circle clearance of screened-out pairs, a lower bound above GAP_EXACT_BELOW_M.
         """
-        rows = np.array([row for _, row in active_rows])
-        gap, ttc, exact = self._paths.closeness(self._slots, state, self._lengths, self._widths, rows,
-                                                self.config.near_miss.ttc_horizon_s, STEP_LENGTH_S,
-                                                GAP_EXACT_BELOW_M)
-        self._minima.add(np.array([track.index for track, _ in active_rows]), self._slots, gap, ttc, exact,
-                         self._step_index)
+        key = tuple((track.index, row) for track, row in active_rows)
+        if key != self._closeness_key:  # the examined egos changed (they rarely do)
+            self._closeness_key = key
+            self._closeness_rows = (np.array([row for _, row in key], dtype=np.int64),
+                                    np.array([index for index, _ in key], dtype=np.int64))
+        rows, egos = self._closeness_rows
+        near_miss = self.config.near_miss
+        largest = self._minima.add_step(self._paths, self._slots, state, self._lengths, self._widths, rows, egos,
+                                        near_miss.ttc_horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M, self._step_index,
+                                        near_miss.ttc_threshold_s, near_miss.gap_threshold_m)
         reward_cfg = self.config.reward
-        if (reward_cfg.near_miss != 0.0 or reward_cfg.near_miss_event != 0.0) and exact.any():  # only they read it
-            thresholds = self.config.near_miss
-            for e, o in np.argwhere(exact).tolist():
-                track = active_rows[e][0]
-                track.step_closeness = max(track.step_closeness, closeness(float(ttc[e, o]), float(gap[e, o]), thresholds))
+        if reward_cfg.near_miss != 0.0 or reward_cfg.near_miss_event != 0.0:  # only they read it
+            for (track, _), c in zip(active_rows, largest.tolist()):
+                if c > track.step_closeness:
+                    track.step_closeness = c
 
     def _track(self, agent: str):
         return self._tracks.get(agent) or self._attackers[agent]

@@ -38,6 +38,8 @@ import math
 import numpy as np
 from numba import njit
 
+from arena.scoring import closeness_value
+
 # SUMO's passenger shape: (fraction along front->back, fraction of width to the side).
 _SHAPE = np.array([(0.0, 0.3), (0.1, 0.5), (0.9, 0.5), (1.0, 0.3),
                    (1.0, -0.3), (0.9, -0.5), (0.1, -0.5), (0.0, -0.3)])
@@ -396,6 +398,20 @@ class PairMinima:
         """One step's :func:`closeness` output; ``egos[e]`` is the ego index of its row e."""
         _accumulate_minima(egos, slots, gap, ttc, exact, step_index, self.minima, self.first_seen, self.min_gap)
 
+    def add_step(self, paths: PathHistory, slots: np.ndarray, state: np.ndarray, length: np.ndarray,
+                 width: np.ndarray, rows: np.ndarray, egos: np.ndarray, horizon_s: float, resolution_s: float,
+                 exact_below_m: float, step_index: int, ttc_threshold_s: float, gap_threshold_m: float) -> np.ndarray:
+        """One step of the env's closeness work in one compiled call: :func:`closeness` of the
+        vehicles ``rows`` (ego indices ``egos``) on ``state`` (n, >=4: x, y, speed, angle), its
+        output into the minima (:meth:`add`), and each row's largest closeness c
+        (``arena.scoring.closeness``) over its exact pairs this step (0 with none), shape (E,).
+        Each numpy or numba call costs 1-3 µs here whatever its size, as much as the kernels'
+        own work on this env's 10-20 vehicles, so the step makes one."""
+        return _closeness_step(state, length, width, slots, paths.points, paths.count, paths.head, rows, egos,
+                               horizon_s, resolution_s, exact_below_m, paths.route_pts, paths.route_arc,
+                               paths.poly_start, paths.poly_end, paths.slot_first, paths.slot_count, step_index,
+                               self.minima, self.first_seen, self.min_gap, ttc_threshold_s, gap_threshold_m)
+
     def of(self, ego: int) -> list[tuple[int, float, float]]:
         """(slot, min TTC [s], min gap [m]) of each vehicle that was an exact pair of ``ego``."""
         seen = np.flatnonzero(self.first_seen[ego, :, 0] >= 0).tolist()
@@ -422,6 +438,22 @@ def _accumulate_minima(egos, slots, gap, ttc, exact, step_index, minima, first_s
                     minima[k, s, 1] = g
         if low < min_gap[k]:
             min_gap[k] = low
+
+
+@njit(cache=True)
+def _closeness_step(state, length, width, slots, points, count, head, rows, egos, horizon_s, resolution_s,
+                    exact_below_m, route_pts, route_arc, poly_start, poly_end, slot_first, slot_count, step_index,
+                    minima, first_seen, min_gap, ttc_threshold_s, gap_threshold_m):
+    gap, ttc, exact = closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], length, width, slots, points,
+                                count, head, rows, horizon_s, resolution_s, exact_below_m, route_pts, route_arc,
+                                poly_start, poly_end, slot_first, slot_count)
+    _accumulate_minima(egos, slots, gap, ttc, exact, step_index, minima, first_seen, min_gap)
+    largest = np.zeros(len(rows))
+    for e in range(len(rows)):
+        for o in range(gap.shape[1]):
+            if exact[e, o]:
+                largest[e] = max(largest[e], closeness_value(ttc[e, o], gap[e, o], ttc_threshold_s, gap_threshold_m))
+    return largest
 
 
 def pair_gap_and_ttc(front_a, angle_a, speed_a, front_b, angle_b, speed_b, *, length=(5.0, 5.0),

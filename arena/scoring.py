@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 from typing import Iterable
 
+from numba import njit
+
 from arena.config import NearMissConfig
 
 OUTCOMES = ("success", "near_miss", "collision", "timeout")
@@ -26,9 +28,16 @@ OUTCOMES = ("success", "near_miss", "collision", "timeout")
 
 def closeness(min_ttc_s: float, min_gap_m: float, thresholds: NearMissConfig) -> float:
     """c in [0, 1] for one other vehicle from its minimum TTC [s] and minimum gap [m]."""
-    by_ttc = 1.0 - min_ttc_s / thresholds.ttc_threshold_s if math.isfinite(min_ttc_s) else 0.0
-    by_gap = 1.0 - min_gap_m / thresholds.gap_threshold_m if math.isfinite(min_gap_m) else 0.0
-    return min(1.0, max(0.0, by_ttc, by_gap))
+    return closeness_value(min_ttc_s, min_gap_m, thresholds.ttc_threshold_s, thresholds.gap_threshold_m)
+
+
+@njit(cache=True)
+def closeness_value(min_ttc_s: float, min_gap_m: float, ttc_threshold_s: float, gap_threshold_m: float) -> float:
+    """:func:`closeness` on plain numbers, compiled, so the env's per-step kernel
+    (``arena.geometry.PairMinima.add_step``) scores with this very code."""
+    by_ttc = 1.0 - min_ttc_s / ttc_threshold_s if math.isfinite(min_ttc_s) else 0.0
+    by_gap = 1.0 - min_gap_m / gap_threshold_m if math.isfinite(min_gap_m) else 0.0
+    return min(1.0, max(0.0, max(by_ttc, by_gap)))
 
 
 def near_miss_score(closenesses: Iterable[float], thresholds: NearMissConfig) -> float:

@@ -1,6 +1,6 @@
 """Wall time per SUMO step of the env, for comparing two versions of the code on one machine.
 
-    python benchmarks/env_step_cost.py [--episodes 6] [--rounds 6] [--json]
+    python benchmarks/env_step_cost.py [--episodes 6] [--rounds 6] [--learners-env] [--json]
     PYTHONPATH=/path/to/other/checkout python benchmarks/env_step_cost.py   # another version
 
 Drives ``--episodes`` episodes of the default scenario (seeds 100-105, tune split) with seeded
@@ -8,16 +8,22 @@ random actions, ``--rounds`` times, after a two-episode warm-up, and prints each
 time per SUMO step [µs] and the best round (the least disturbed: this 2-core machine's host
 swings single runs by up to 1.7 times). Run two versions alternately, several times each, and
 compare their best rounds; ``env_throughput.py`` gives the ratio against raw libsumo instead.
+``--learners-env`` drives ``configs/fine_tune.json``'s env instead of the default one: the ego
+frame with heading, signals and presence, and the shaped reward whose near-miss terms score
+every exact pair each step, as the warm start, the fine-tune and the league's egos drive.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
 import arena
+
+ROOT = Path(__file__).parent.parent
 
 
 def drive(env, seeds) -> int:
@@ -35,9 +41,15 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=6)
     parser.add_argument("--rounds", type=int, default=6)
+    parser.add_argument("--learners-env", action="store_true", help="configs/fine_tune.json's env (see above)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    env = arena.parallel_env(n_egos=2)
+    if args.learners_env:
+        from egos.train import load_config
+
+        env = arena.parallel_env(config=load_config(ROOT / "configs" / "fine_tune.json", {}).env)
+    else:
+        env = arena.parallel_env(n_egos=2)
     try:
         drive(env, range(2))  # warm-up: imports and compiled kernels
         rounds = []
@@ -47,7 +59,7 @@ def main(argv=None) -> dict:
             rounds.append((time.perf_counter() - start) / steps * 1e6)
     finally:
         env.close()
-    result = {"arena": arena.__file__, "us_per_sumo_step": rounds, "best_us_per_sumo_step": min(rounds)}
+    result = {"arena": arena.__file__, "learners_env": args.learners_env, "us_per_sumo_step": rounds, "best_us_per_sumo_step": min(rounds)}
     if args.json:
         print(json.dumps(result))
     else:
