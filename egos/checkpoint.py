@@ -132,6 +132,18 @@ def read_meta(path: str | Path) -> dict:
     return meta
 
 
+def observation_env(meta: dict) -> dict:
+    """The env settings (``arena.make_config`` keys) a checkpoint's policy needs to be driven: its
+    own observation layout and, when that layout holds the misbehaviour checks' ``suspicion``
+    field, the checks it was trained with (the field exists only with them, and its values mean
+    what those tolerances make them mean). Everything else about the env is the caller's."""
+    env = meta["config"]["env"]
+    settings = {"observation": dict(env["observation"])}
+    if "suspicion" in env["observation"].get("extra_fields", ()):
+        settings["misbehaviour"] = dict(env["misbehaviour"])
+    return settings
+
+
 def load_policy(path: str | Path, *, observation_size: int | None = None) -> tuple[BasePolicy, dict]:
     """The policy and metadata of a checkpoint, after the hash, format and shape checks."""
     path = Path(path)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from egos.checkpoint import CheckpointError, LearnedEgo, checkpoint_name, read_meta
+from egos.checkpoint import CheckpointError, LearnedEgo, checkpoint_name, observation_env, read_meta
 from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, params_from, preset_params
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
 
@@ -70,11 +70,12 @@ def record_name(spec: str) -> str:
 
 
 def env_settings(name: str) -> dict:
-    """The env settings a policy needs ({} for any): a checkpoint's observation layout is its own,
+    """The env settings a policy needs ({} for any): a checkpoint's observation layout is its own
+    (with the misbehaviour checks behind a suspicion field, ``egos.checkpoint.observation_env``),
     the CAM-trusting ego needs heading, signals and presence, SUMO's driver needs the wheel."""
     name, _ = check_policy(name)
     if _is_checkpoint(name):
-        return {"observation": dict(read_meta(name)["config"]["env"]["observation"])}
+        return observation_env(read_meta(name))
     if name == "cam_trusting":
         return {"observation": dict(REQUIRED_OBSERVATION)}
     if name == "sumo_driver":

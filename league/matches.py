@@ -30,7 +30,7 @@ import arena
 from adversaries.active import InterceptingAttacker
 from arena import registry
 from arena.config import EnvConfig, config_from_dict, config_to_dict
-from egos.checkpoint import CheckpointError, LearnedEgo, read_meta
+from egos.checkpoint import CheckpointError, LearnedEgo, observation_env, read_meta
 from egos.policies import check_policy, make_policy
 from egos.evaluate import run_drive_tests
 from league.config import LEAGUE_OBSERVATION
@@ -66,11 +66,11 @@ def match_settings(base_env: EnvConfig, attacker_spec: str, scripted_sigma: floa
 
 def match_base_env(*specs: str) -> EnvConfig:
     """The base env of a match outside a league (``league pit``, ``league exploit``): the
-    observation layout of the first checkpoint among ``specs``, or the league's for scripted ones."""
+    observation layout of the first checkpoint among ``specs`` (with the misbehaviour checks behind
+    a suspicion field, ``egos.checkpoint.observation_env``), or the league's for scripted ones."""
     for spec in specs:
         if scripted_name(spec) is None:
-            observation = read_meta(spec)["config"]["env"]["observation"]
-            return config_from_dict(EnvConfig, {"observation": observation})
+            return config_from_dict(EnvConfig, observation_env(read_meta(spec)))
     return EnvConfig(observation=LEAGUE_OBSERVATION)
 
 

@@ -389,3 +389,39 @@ def test_evaluate_attack_gives_every_adversary_one_lie_or_none(tmp_path):
         env.close()
     with pytest.raises(SystemExit):
         evaluate_main(common + ["--attack", "eventual_stop", "--out", str(tmp_path / "bad")])
+
+
+def test_a_checkpoint_that_observes_suspicion_is_driven_with_its_misbehaviour_checks(tmp_path):
+    """The suspicion field exists only with the misbehaviour checks: egos.evaluate and a league
+    match build the env with the checks the checkpoint was trained with (their tolerances
+    included), so such a policy can be evaluated, pitted and attacked at all."""
+    from arena.config import config_to_dict
+    from arena.records import read_records
+    from egos.evaluate import evaluate
+    from egos.policies import env_settings
+    from league.matches import match_base_env
+
+    checks = {"defence": "suspicion", "speed_tolerance": 0.1}
+    env_config = arena.make_config(misbehaviour=checks, observation={"extra_fields": ["suspicion"]})
+    env = arena.parallel_env(config=env_config)
+    try:
+        model = SharedPPO(env, n_steps=16, batch_size=16, n_epochs=1, seed=0)
+        path = save_checkpoint(model.policy, tmp_path / "suspicious", algorithm="ppo",
+                               observation_layout=env.layout.describe(), config={"env": config_to_dict(env_config)})
+    finally:
+        env.close()
+    needs = env_settings(str(path))
+    assert needs["misbehaviour"]["defence"] == "suspicion" and needs["misbehaviour"]["speed_tolerance"] == 0.1
+    assert match_base_env(str(path)).misbehaviour == env_config.misbehaviour
+    plan = evaluate([str(path)], [0.3], ["active_evident"], [0], records_dir=tmp_path / "records", run="suspicion")
+    assert plan[0]["settings"]["misbehaviour"] == needs["misbehaviour"]
+    assert len(read_records(tmp_path / "records")) == 2  # one episode, two egos
+    plain = arena.make_config(observation={"extra_fields": ["signals"]})  # without the field: no checks implied
+    plain_path = tmp_path / "plain"
+    env = arena.parallel_env(config=plain)
+    try:
+        save_checkpoint(SharedPPO(env, n_steps=16, batch_size=16, seed=0).policy, plain_path, algorithm="ppo",
+                        observation_layout=env.layout.describe(), config={"env": config_to_dict(plain)})
+    finally:
+        env.close()
+    assert set(env_settings(str(plain_path))) == {"observation"}
