@@ -10,8 +10,9 @@ inclusive time of the functions that mark each part:
   steps and every read of vehicle state;
 * **env Python**: ``arena``'s reset and step minus SUMO (observations, CAM channel, scoring,
   adversaries);
-* **policy forward**: the learner's forward passes while driving (and the value of a truncated
-  drive's last observation);
+* **policy forward**: the learner's forward passes while driving: the actor at every step, the
+  critic's batched pass over each rollout column after it, and the value of a truncated drive's
+  last observation;
 * **teacher**: the teacher's decisions (demonstrations, DAgger labels, the cloning loss's
   labels of every rollout state);
 * **update** / **fit**: PPO's update (minus the cloning loss) or the warm start's fits;
@@ -96,7 +97,8 @@ def split_ppo(stats: pstats.Stats, total: float) -> dict:
     cloning = inclusive(stats, ("egos/learner.py", "loss"))
     teacher = inclusive(stats, ("egos/rule_based.py", "act"))
     # the collector's own forward passes (those inside the update are the update's)
-    forward = called_from(stats, ("egos/inference.py", "__call__"), ("egos/marl.py", "collect")) + \
+    forward = called_from(stats, ("egos/inference.py", "act"), ("egos/marl.py", "collect")) + \
+        called_from(stats, ("egos/inference.py", "values"), ("egos/marl.py", "collect")) + \
         called_from(stats, ("torch/nn/modules/module.py", "_wrapped_call_impl"), ("egos/marl.py", "collect")) + \
         called_from(stats, ("stable_baselines3/common/policies.py", "predict_values"), ("egos/marl.py", "collect"))
     collector = inclusive(stats, ("egos/marl.py", "collect")) - called_from(
