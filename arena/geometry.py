@@ -393,17 +393,12 @@ class PairMinima:
         self.first_seen = np.full((n_egos, n_slots, 2), -1, dtype=np.int64)  # step and row of first exact pair
         self.min_gap = np.full(n_egos, np.inf)  # exact below the exact-gap distance, a lower bound above
 
-    def add(self, egos: np.ndarray, slots: np.ndarray, gap: np.ndarray, ttc: np.ndarray, exact: np.ndarray,
-            step_index: int) -> None:
-        """One step's :func:`closeness` output; ``egos[e]`` is the ego index of its row e."""
-        _accumulate_minima(egos, slots, gap, ttc, exact, step_index, self.minima, self.first_seen, self.min_gap)
-
     def add_step(self, paths: PathHistory, slots: np.ndarray, state: np.ndarray, length: np.ndarray,
                  width: np.ndarray, rows: np.ndarray, egos: np.ndarray, horizon_s: float, resolution_s: float,
                  exact_below_m: float, step_index: int, ttc_threshold_s: float, gap_threshold_m: float) -> np.ndarray:
         """One step of the env's closeness work in one compiled call: :func:`closeness` of the
         vehicles ``rows`` (ego indices ``egos``) on ``state`` (n, >=4: x, y, speed, angle), its
-        output into the minima (:meth:`add`), and each row's largest closeness c
+        exact pairs into the minima, and each row's largest closeness c
         (``arena.scoring.closeness``) over its exact pairs this step (0 with none), shape (E,).
         Each numpy or numba call costs 1-3 µs here whatever its size, as much as the kernels'
         own work on this env's 10-20 vehicles, so the step makes one."""

@@ -47,12 +47,12 @@ def test_back_follows_the_driven_path_through_a_turn():
 
 
 def test_the_env_step_kernel_is_closeness_then_minima_then_scoring():
-    """PairMinima.add_step (the env's one call per step) gives the minima of closeness() fed to
-    add(), and per ego the largest arena.scoring.closeness over its exact pairs."""
+    """PairMinima.add_step (the env's one call per step) gives the minima of closeness() fed to the
+    minima kernel on its own, and per ego the largest arena.scoring.closeness over its exact pairs."""
     import numpy as np
 
     from arena.config import NearMissConfig
-    from arena.geometry import PairMinima
+    from arena.geometry import PairMinima, _accumulate_minima
     from arena.scoring import closeness
 
     rng = np.random.default_rng(3)
@@ -72,7 +72,7 @@ def test_the_env_step_kernel_is_closeness_then_minima_then_scoring():
         for paths in (paths_a, paths_b):
             paths.update(slots, state, 0.1)
         gap, ttc, exact = paths_a.closeness(slots, state, lengths, widths, rows, 3.0, 0.1, 12.0)
-        one.add(egos, slots, gap, ttc, exact, step)
+        _accumulate_minima(egos, slots, gap, ttc, exact, step, one.minima, one.first_seen, one.min_gap)
         largest = other.add_step(paths_b, slots, state, lengths, widths, rows, egos, 3.0, 0.1, 12.0, step,
                                  thresholds.ttc_threshold_s, thresholds.gap_threshold_m)
         expected = [max([closeness(float(ttc[e, o]), float(gap[e, o]), thresholds) for o in np.flatnonzero(exact[e])],
