@@ -58,7 +58,13 @@ class LeagueConfig:
     scripted_attackers: tuple[str, ...] = ("passive_non_evident", "active_evident")
     """Fixed attacker-side members: adversary kinds that sigma brings (arena.registry)."""
     scripted_sigma: float = 0.3
-    """The adversary share in matches against a scripted attacker-side member."""
+    """The adversary share in matches against a scripted attacker-side member: the evaluation
+    matches, ``league assess``, and the ego's training episodes unless ``train_sigma`` is set."""
+    train_sigma: float | None = None
+    """The adversary share in the ego learner's training episodes against a scripted member
+    (its phases and both controls'); None: ``scripted_sigma``. More adversaries per episode give
+    the learner more of the rare encounters it learns from (results/league.md L14), while the
+    league is still measured at ``scripted_sigma``."""
     scripted_egos: tuple[str, ...] = ("cam_trusting",)
     """Fixed ego-side members (egos.policies names) for the attacker to train and be rated against."""
     env: EnvConfig = dataclasses.field(default_factory=_league_env)
@@ -80,6 +86,8 @@ class LeagueConfig:
         _require(0.0 <= self.fixed_share <= 1.0, "fixed_share", f"must be in [0, 1], got {self.fixed_share}")
         _require(0.0 < self.payoff_decay <= 1.0, "payoff_decay", f"must be in (0, 1], got {self.payoff_decay}")
         _require(0.0 < self.scripted_sigma <= 1.0, "scripted_sigma", f"must be in (0, 1], got {self.scripted_sigma}")
+        _require(self.train_sigma is None or 0.0 < self.train_sigma <= 1.0, "train_sigma",
+                 f"must be None or in (0, 1], got {self.train_sigma}")
         _require(self.eval_split in EVALUATION_SPLITS, "eval_split",
                  f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
         for role in ("ego", "attacker"):
@@ -96,6 +104,12 @@ class LeagueConfig:
         missing = [f for f in LEAGUE_OBSERVATION.extra_fields if f not in self.env.observation.extra_fields]
         _require(not (self.scripted_egos and missing), "env.observation.extra_fields",
                  f"the scripted egos {list(self.scripted_egos)} need {missing} too")
+
+
+    @property
+    def ego_train_sigma(self) -> float:
+        """The adversary share of the ego's training episodes against a scripted member."""
+        return self.scripted_sigma if self.train_sigma is None else self.train_sigma
 
 
 def load_league_config(path: str | Path | None, overrides: dict | None = None) -> LeagueConfig:

@@ -11,8 +11,9 @@ learner's clock carried on, the same phase seeds), against a fixed opponent mix 
 the league's matchmaking:
 
 * ``honest``: honest traffic only (``scripted:none``), control (a) of issue 19;
-* ``scripted``: the league's scripted attacker-side members (``scripted_attackers`` at
-  ``scripted_sigma``, drawn with equal weight), control (b).
+* ``scripted``: the league's scripted attacker-side members (``scripted_attackers`` at the
+  ego's training sigma, ``train_sigma`` or else ``scripted_sigma``, drawn with equal weight),
+  control (b).
 
 It writes ``RUN_DIR/config.json`` (the league config, the traffic, the opponents),
 ``RUN_DIR/checkpoints/ego@g<g>`` after each phase, and ``RUN_DIR/ego`` (the last phase's
@@ -69,7 +70,7 @@ def run_control(config: LeagueConfig, traffic: str, run_dir: str | Path, pool=No
         checkpoint = run_dir / "checkpoints" / f"ego@g{generation}"
         if not _finished(checkpoint):
             train_role("ego", config.ego_learner, opponents, config.ego_steps, seed=phase_seed(config.seed, phase),
-                       base_env=config.env, scripted_sigma=config.scripted_sigma, runtime=config.runtime, pool=pool,
+                       base_env=config.env, scripted_sigma=config.ego_train_sigma, runtime=config.runtime, pool=pool,
                        root=run_dir, checkpoint=checkpoint, name=f"control_{traffic}@g{generation}",
                        config=json.loads(json.dumps(resolved)), steps_before=generation * config.ego_steps,
                        weights_from=previous, desc=f"control ({traffic}): train ego@g{generation}")

@@ -5,7 +5,8 @@ Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phas
 
 1. draws the learner's opponents from the other role's players (snapshots and the fixed
    scripted members) with PFSP or uniform matchmaking on the payoff table
-   (``league.matchmaking``); the opponent of each training episode is drawn from that mix;
+   (``league.matchmaking``); the opponent of each training episode is drawn from that mix (a
+   scripted member brings its adversaries at ``train_sigma``, by default ``scripted_sigma``);
 2. trains the learner for ``ego_steps`` / ``attacker_steps`` agent steps, built from its
    ``ego_learner`` / ``attacker_learner`` section by ``egos.learner.make_learner`` (the factory
    ``egos.train`` uses, so a section means the same learner in both), starting from the weights
@@ -153,8 +154,9 @@ class League:
     def train(self, role: str, opponents: Opponents, steps: int, phase: int, snap: Player) -> None:
         c = self.config
         previous = self.latest_snapshot(role)
+        # (an attacker learner's opponents are egos: no scripted member brings adversaries there)
         train_role(role, c.ego_learner if role == "ego" else c.attacker_learner, opponents, steps,
-                   seed=phase_seed(c.seed, phase), base_env=c.env, scripted_sigma=c.scripted_sigma,
+                   seed=phase_seed(c.seed, phase), base_env=c.env, scripted_sigma=c.ego_train_sigma,
                    runtime=c.runtime, pool=self.pool, root=self.run_dir, checkpoint=self.run_dir / snap.spec,
                    name=snap.name, config=json.loads(json.dumps(config_to_dict(c))),
                    steps_before=snap.generation * steps,

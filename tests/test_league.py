@@ -402,3 +402,30 @@ def test_train_seed_flag_is_refused_on_resume(tiny_run, capsys):
     with pytest.raises(SystemExit):
         league_main(["train", "--resume", str(tiny_run), "--seed", "1"])
     assert "--seed: a resumed run keeps the seed it started with" in capsys.readouterr().err
+
+
+def test_train_sigma_sets_the_ego_training_episodes_only(tmp_path, monkeypatch):
+    """The ego's phases and a control train against the scripted members at ``train_sigma``; the
+    evaluation matches stay at ``scripted_sigma``; without ``train_sigma`` training uses that too."""
+    import league.control
+    import league.run
+
+    trained, evaluated = [], []
+    monkeypatch.setattr(league.run, "train_role", lambda role, *a, **kw: trained.append((role, kw["scripted_sigma"])))
+    monkeypatch.setattr(league.control, "train_role", lambda role, *a, **kw: trained.append(("control", kw["scripted_sigma"])))
+    monkeypatch.setattr(league.run, "play_jobs", lambda jobs, pool, progress: (
+        evaluated.extend(j["scripted_sigma"] for j in jobs), [[] for _ in jobs])[1])
+    monkeypatch.setattr(league.control, "_finished", lambda checkpoint: False)
+    monkeypatch.setattr(league.control.shutil, "copytree", lambda *a: None)
+    config = load_league_config(None, {**TINY, "generations": 1, "train_sigma": 0.6})
+    assert config.ego_train_sigma == 0.6 and load_league_config(None, TINY).ego_train_sigma == 0.3
+    run = League(tmp_path / "run", config)
+    snap = Player("ego@g0", "ego", "snapshot", "checkpoints/ego@g0", 0)
+    run.train("ego", run.opponents("ego"), 256, 0, snap)
+    run.evaluate(snap, 0)
+    run.close()
+    league.control.run_control(config, "scripted", tmp_path / "control")
+    assert trained == [("ego", 0.6), ("control", 0.6)]
+    assert evaluated and set(evaluated) == {0.3}
+    with pytest.raises(ConfigError, match="train_sigma"):
+        load_league_config(None, {**TINY, "train_sigma": 1.5})
