@@ -1,0 +1,25 @@
+"""The analysis scripts under scripts/: they run on a small input and refuse a wrong one."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import suspicion_false_alarms  # noqa: E402
+
+
+def test_false_alarms_counts_every_ego_drive_and_refuses_an_observation_without_the_field(tmp_path):
+    settings = json.loads((ROOT / "configs" / "league_suspicion.json").read_text())["env"]
+    result = suspicion_false_alarms.false_alarms(settings, [100000, 100001])
+    assert result["drives"] == 2 * settings["n_egos"]
+    assert 0 <= result["flagged_drives"] <= result["drives"]
+    assert 0 <= result["flagged_decisions"] <= result["decisions"] and result["decisions"] > 10 * result["drives"]
+    plain = json.loads((ROOT / "configs" / "league_medium.json").read_text())
+    (tmp_path / "plain.json").write_text(json.dumps(plain))
+    with pytest.raises(SystemExit, match="no suspicion field"):
+        suspicion_false_alarms.main(["--config", str(tmp_path / "plain.json"), "--episodes", "1"])
