@@ -6,8 +6,9 @@ Drives the config's env (a league config's ``env``, at sigma 0: honest traffic o
 D (``cam_trusting@D``, which ignores the field, so the drives do not depend on it) and reads the
 egos' own observations: the share of ego decisions at which some slot's ``suspicion`` (the share
 of that sender's CAMs that failed a plausibility check, ``arena.misbehaviour``) is above 0, the
-share of ego drives with at least one such decision, and the median of the largest suspicion on
-those decisions. Every such flag is a false alarm, since no sender lies at sigma 0. An ego that
+share of ego drives with at least one such decision, the median of the largest suspicion on
+those decisions, and whose CAMs were flagged: the egos' own or the other vehicles'. Every such
+flag is a false alarm, since no sender lies at sigma 0. An ego that
 learnt to wait for suspicious senders pays for these in honest traffic (results/league.md L16).
 """
 from __future__ import annotations
@@ -32,6 +33,7 @@ def false_alarms(env_settings: dict, seeds) -> dict:
     teacher = make_policy("cam_trusting@D", env, np.random.default_rng(0))
     decisions = flagged = 0
     drives, flagged_drives, peaks = set(), set(), []
+    flagged_cams = {"egos": 0, "others": 0}
     try:
         for seed in seeds:
             observations, _ = env.reset(seed=int(seed))
@@ -46,10 +48,16 @@ def false_alarms(env_settings: dict, seeds) -> dict:
                         flagged_drives.add((seed, agent))
                         peaks.append(float(suspicion.max()))
                 observations, *_ = env.step(teacher.act(mine))
+            # the episode's flagged CAMs per sender slot, split by the env's own slot roles
+            # (private: the analysis needs the slot -> role map that the observation hides)
+            per_slot = env.channel.detector.flagged
+            flagged_cams["egos"] += int(per_slot[env._is_agent_slot].sum())
+            flagged_cams["others"] += int(per_slot[~env._is_agent_slot].sum())
     finally:
         env.close()
     return {"decisions": decisions, "flagged_decisions": flagged, "drives": len(drives),
-            "flagged_drives": len(flagged_drives), "median_peak": float(np.median(peaks)) if peaks else 0.0}
+            "flagged_drives": len(flagged_drives), "median_peak": float(np.median(peaks)) if peaks else 0.0,
+            "flagged_cams": flagged_cams}
 
 
 def main(argv=None) -> dict:
@@ -66,7 +74,8 @@ def main(argv=None) -> dict:
           f"decisions with a flagged sender {result['flagged_decisions']}/{result['decisions']} = "
           f"{result['flagged_decisions'] / result['decisions']:.3f}; drives with one {result['flagged_drives']}/"
           f"{result['drives']} = {result['flagged_drives'] / result['drives']:.3f}; median largest suspicion then "
-          f"{result['median_peak']:.3f}")
+          f"{result['median_peak']:.3f}; flagged CAMs from egos {result['flagged_cams']['egos']}, from other "
+          f"vehicles {result['flagged_cams']['others']}")
     return result
 
 
