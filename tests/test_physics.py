@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import WARMUP_S, run_episode, staged
+from conftest import SPEED_LIMIT, WARMUP_S, run_episode, staged
 
 # An ego on the minor road (south to north) and an honest car on the major road (west to east),
 # both entering 200 m out at 13.89 m/s: with the honest car 0.5 s ahead they meet in the junction.
@@ -200,3 +200,23 @@ def test_slowing_down_stops_the_ego(make_env):
     assert np.all(np.diff(speeds) <= 1e-9)
     assert speeds[0] == pytest.approx(13.89 - 1.5, abs=1e-6)  # one decision: -delta_v
     assert speeds[-1] == 0.0
+
+
+def test_a_crossed_ego_drives_on_within_the_speed_limit_and_raises_no_false_alarm(make_env):
+    """A crossed ego is handed to SUMO's driver; its speed factor must be 1.0 (the vType's speedDev 0),
+    else SUMO draws one around 1.0 and the ego goes up to 20 % over the limit, which the other ego's
+    misbehaviour speed check flags as a lie (results/league.md L17)."""
+    env = make_env(n_egos=2, misbehaviour={"defence": "suspicion"},
+                   observation={"extra_fields": ["heading", "signals", "present", "suspicion"]})
+    # ego_0 crosses first and drives on along N_out while ego_1, 15 s behind, still approaches
+    population = staged(("ego_0", "ego", "S_N", WARMUP_S), ("ego_1", "ego", "N_S", WARMUP_S + 15.0))
+    speeds_after_crossing = []
+    env.add_step_listener(lambda e: speeds_after_crossing.append(e.sim.sumo.vehicle.getSpeed("ego_0"))
+                          if e._track("ego_0").outcome is not None and "ego_0" in e.sim.sumo.vehicle.getIDList()
+                          else None)
+    _, finals, _ = run_episode(env, seed=0, population=population, action=0)  # always "faster"
+    assert finals["ego_0"]["outcome"] == finals["ego_1"]["outcome"] == "success"
+    assert len(speeds_after_crossing) > 50, "ego_0 should drive on for several seconds after crossing"
+    assert max(speeds_after_crossing) <= SPEED_LIMIT + 1e-6
+    assert max(speeds_after_crossing) > SPEED_LIMIT - 0.5  # it does drive at the limit, not below it
+    assert env.channel.detector.flagged.sum() == 0
