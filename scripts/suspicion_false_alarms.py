@@ -9,7 +9,9 @@ of that sender's CAMs that failed a plausibility check, ``arena.misbehaviour``) 
 share of ego drives with at least one such decision, the median of the largest suspicion on
 those decisions, and whose CAMs were flagged: the egos' own or the other vehicles'. Every such
 flag is a false alarm, since no sender lies at sigma 0. An ego that
-learnt to wait for suspicious senders pays for these in honest traffic (results/league.md L16).
+learnt to wait for suspicious senders pays for these in honest traffic (results/league.md L16:
+21 % of ego drives, every flag a crossed ego's own CAM over the speed limit; L17: none, since
+the ego vType's speedDev 0).
 """
 from __future__ import annotations
 
