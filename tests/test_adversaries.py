@@ -142,17 +142,20 @@ def test_trusting_ego_crashes_more_against_active_adversaries(make_env):
 def test_trusting_ego_crashes_more_against_passive_adversaries_where_it_must_yield(make_env):
     """A passive adversary keeps the right of way and gives way where it must, so it can only
     harm an ego that has to yield to it: the egos start on the minor road (N, S) of the default
-    scenario. 300 seeded episodes (600 drives) each, the same seeds: measured here 40 honest-traffic
-    collisions against 61 with passive-non-evident adversaries at sigma 0.3 (their default lies:
-    a 5 s stale lag or a fake blinker); 34 drives crashed only with adversaries, 13 only with
-    honest traffic (exact binomial p = 0.003). The test asks for 10 more collisions and at least
-    twice as many adversary-only crashes as honest-only ones."""
+    scenario. 600 seeded episodes (1,200 drives) each, the same seeds: measured here 75 honest-traffic
+    collisions against 113 with passive-non-evident adversaries at sigma 0.3 (their default lies:
+    a 5 s stale lag or a fake blinker); 60 drives crashed only with adversaries, 22 only with
+    honest traffic (exact binomial p = 3e-5). The test asks for 10 more collisions and at least
+    twice as many adversary-only crashes as honest-only ones. (It drove 300 episodes until the
+    egos' speedDev fix of 2026-12-18, which changed every episode: 40 against 61, 34 against 13
+    then; on the first 300 seeds after it 44 against 56, 27 against 15, p = 0.09, too few for the
+    test's margins, so it drives twice as many.)"""
     collisions = {}
     for name, settings in {"honest": {}, "passive": {"sigma": 0.3, "adversaries": {"mix": {"passive_non_evident": 1.0}}}}.items():
         env = make_env(observation=REQUIRED_OBSERVATION, ego_arms=("N", "S"), **settings)
         ego = CamTrustingEgo(env)
         crashed = set()
-        for seed in range(300):
+        for seed in range(600):
             observations, _ = env.reset(seed=seed)
             while env.agents:
                 observations, _, terminations, _, infos = env.step(ego.act(observations))
