@@ -10,7 +10,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 
-import suspicion_false_alarms  # noqa: E402
+import suspicion_false_alarms  # noqa: E402  (the scripts are not a package)
 
 
 def test_false_alarms_counts_every_ego_drive_and_refuses_an_observation_without_the_field(tmp_path):
@@ -26,3 +26,13 @@ def test_false_alarms_counts_every_ego_drive_and_refuses_an_observation_without_
     (tmp_path / "plain.json").write_text(json.dumps(plain))
     with pytest.raises(SystemExit, match="no suspicion field"):
         suspicion_false_alarms.main(["--config", str(tmp_path / "plain.json"), "--episodes", "1"])
+
+
+def test_committed_league_assessments_recompute_from_their_records(tmp_path):
+    import assessment_tables
+
+    folders = sorted(str(p.parent.parent) for p in (ROOT / "results").glob("league_*/*/assessment/summarize.json"))
+    assert folders, "results/ holds league assessments"
+    assert assessment_tables.main(["--check", *folders]) == 0
+    with pytest.raises(SystemExit, match="no assessment/summarize.json"):
+        assessment_tables.main([str(tmp_path)])
