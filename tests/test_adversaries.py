@@ -313,18 +313,21 @@ def _teacher_d_episode(env, seed, **without):
 
 
 @pytest.mark.parametrize("without, seed, agent, outcome_without", [
-    # ego_1 (N_S) passes a car standing in the junction off its path; that car then drives on
-    # across it. Timed at their conflict point from its movement, the car holds the ego back.
-    pytest.param({"occupant_movements": False}, 90, "ego_1", "collision", id="occupant_movements"),
+    # a minor-road ego going straight (S_N here) passes a car standing in the junction off its path;
+    # that car then drives on across it. Timed at their conflict point from its movement, the car
+    # holds the ego back. (Seeds re-found after the speedDev fix of 2026-12-18 changed every episode:
+    # this one was seed 90's ego_1 on N_S, the queue_leaders case seed 41's ego_0 on the same S_W.)
+    pytest.param({"occupant_movements": False}, 229, "ego_0", "collision", id="occupant_movements"),
     # braking for every car that crosses the junction while it is still far out, ego_1 (N_E)
     # times out; knowing when such a car leaves its path, it crosses.
     pytest.param({"occupant_clear_s": 0.0}, 39, "ego_1", "timeout", id="occupant_clear_s"),
     # ego_0 (S_W, a minor-road left turn) waits for a car that stands at its own line behind one
     # standing in the junction, as if it could pull away at once; seeing it held back, it goes.
-    pytest.param({"queue_leaders": False}, 41, "ego_0", "timeout", id="queue_leaders"),
-    # past its stop line ego_1 (N_S) speeds up whatever is ahead and runs into a car that turned
-    # into its exit in front of it; following that car, it crosses.
-    pytest.param({"follow_past_line": False}, 187, "ego_1", "collision", id="follow_past_line"),
+    pytest.param({"queue_leaders": False}, 77, "ego_0", "timeout", id="queue_leaders"),
+    # past its stop line ego_0 (N_S) speeds up whatever is ahead and runs into a car that turned
+    # into its exit in front of it (W_in to S_out; SUMO's collision on S_out_0); following that car,
+    # it crosses. (Seed 187's ego_1 before the fix; the first such drive in seeds 0-508 after it.)
+    pytest.param({"follow_past_line": False}, 508, "ego_0", "collision", id="follow_past_line"),
 ])
 def test_each_caution_of_teacher_d_turns_a_failed_drive_into_a_success(make_env, without, seed, agent,
                                                                        outcome_without):
