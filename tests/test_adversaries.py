@@ -326,7 +326,7 @@ def _teacher_d_episode(env, seed, **without):
     pytest.param({"queue_leaders": False}, 77, "ego_0", "timeout", id="queue_leaders"),
     # past its stop line ego_0 (N_S) speeds up whatever is ahead and runs into a car that turned
     # into its exit in front of it (W_in to S_out; SUMO's collision on S_out_0); following that car,
-    # it crosses. (Seed 187's ego_1 before the fix; the first such drive in seeds 0-508 after it.)
+    # it crosses. (Seed 187's ego_1 before the fix; after it no such collision in seeds 0-399, 508 the next.)
     pytest.param({"follow_past_line": False}, 508, "ego_0", "collision", id="follow_past_line"),
 ])
 def test_each_caution_of_teacher_d_turns_a_failed_drive_into_a_success(make_env, without, seed, agent,
