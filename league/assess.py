@@ -130,14 +130,20 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
     return load_assessment(run_dir)
 
 
-def load_assessment(run_dir: str | Path) -> dict | None:
-    """The assessment's figures, recomputed from ``RUN_DIR/assessment``'s records (and written to
-    its ``assessment.json``); None for a run that has not been assessed."""
+def recompute_assessment(run_dir: str | Path) -> dict | None:
+    """The assessment's figures, recomputed from ``RUN_DIR/assessment``'s records and its
+    ``summarize.json``, writing nothing; None for a run that has not been assessed."""
     out = Path(run_dir) / "assessment"
     if not (out / "summarize.json").is_file():
         return None
-    summary = summarize(read_records(out / "records"), **json.loads((out / "summarize.json").read_text()))
-    (out / "assessment.json").write_text(json.dumps(summary, indent=2))
+    return summarize(read_records(out / "records"), **json.loads((out / "summarize.json").read_text()))
+
+
+def load_assessment(run_dir: str | Path) -> dict | None:
+    """:func:`recompute_assessment`, also written to ``RUN_DIR/assessment/assessment.json``."""
+    summary = recompute_assessment(run_dir)
+    if summary is not None:
+        (Path(run_dir) / "assessment" / "assessment.json").write_text(json.dumps(summary, indent=2))
     return summary
 
 

@@ -5,7 +5,7 @@
 Each argument is a folder holding an ``assessment/`` of ``league assess`` (its ``records/`` parquet
 parts and ``summarize.json``), copied out of a run directory so that the figures behind
 results/league.md can be checked without the run's checkpoints. The figures are recomputed from
-the records (``league.assess.load_assessment``, which rewrites ``assessment.json``) and printed as
+the records (``league.assess.recompute_assessment``, which writes nothing) and printed as
 ``league assess`` prints them; ``--check`` instead exits 1 if the recomputed figures differ from
 the committed ``assessment.json``.
 """
@@ -13,22 +13,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
-from league.assess import load_assessment, summary_text
+from league.assess import recompute_assessment, summary_text
 
 
 def recompute(folder: Path) -> dict:
-    """The assessment of ``folder``, from its records, without touching the folder."""
-    if not (folder / "assessment" / "summarize.json").is_file():
+    """The assessment of ``folder``, from its records."""
+    summary = recompute_assessment(folder)
+    if summary is None:
         raise SystemExit(f"{folder}: no assessment/summarize.json (not a league assess output)")
-    with tempfile.TemporaryDirectory() as scratch:
-        copy = Path(scratch) / "run"
-        shutil.copytree(folder / "assessment", copy / "assessment")
-        return load_assessment(copy)
+    return summary
 
 
 def main(argv=None) -> int:
