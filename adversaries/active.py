@@ -18,7 +18,7 @@ import dataclasses
 
 import numpy as np
 
-from arena.attackers import intercept
+from arena.attackers import encode_action, intercept
 from arena.junction import movement_edges
 from arena.registry import AdversaryBehaviour
 
@@ -83,7 +83,9 @@ class InterceptingAttacker:
     """The active-evident driving rule in a learned attacker's body and action space, showing
     its real blinker: with "speed_steps" actions, each decision the step (faster, keep, slower
     by ``delta_v_mps``) that brings its speed nearest the :func:`intercept` speed; with
-    "arrival" actions, the arrival delay nearest 0 (the rule itself). A scripted attacker policy
+    "arrival" actions, the arrival delay nearest 0 (the rule itself). An attacker that chooses
+    its lie (``choose_attack``) keeps the one drawn for the episode, as the scripted kind's lie is
+    drawn from the same mix. A scripted attacker policy
     (``act(observations)`` like an ego policy) for the attacker agents of ``env``: the league's
     ``scripted:interceptor``, a yardstick of what the learned body can do. It reads the env's
     ground truth (true positions, routes), as the scripted kind does."""
@@ -95,10 +97,13 @@ class InterceptingAttacker:
 
     def act(self, observations: dict) -> dict[str, int]:
         env = self.env
-        if env.config.attackers.action == "arrival":
-            delays = env.config.attackers.arrival_delays_s
-            nearest_zero = min(range(len(delays)), key=lambda k: abs(delays[k]))  # blinker index 0: its own
-            return {agent: nearest_zero for agent in observations}
+        attackers = env.config.attackers
+        if attackers.action == "arrival":
+            delays = attackers.arrival_delays_s
+            nearest_zero = min(range(len(delays)), key=lambda k: abs(delays[k]))
+            # blinker index 0: its own; the lie it sends now, the episode's drawn one, when it chooses
+            return {agent: encode_action(attackers, nearest_zero, lie=env.attacker_lie(agent) or 0)
+                    for agent in observations}
         step, top = env.config.delta_v_mps, env.attacker_top_speed_mps
         actions = {}
         for agent in observations:
@@ -108,5 +113,6 @@ class InterceptingAttacker:
                 continue
             best = intercept(env, me, movement_edges(env.attacker_route(agent)), top)
             gap = (top if best is None else best[1]) - float(me[2])
-            actions[agent] = 0 if gap > step / 2 else 2 if gap < -step / 2 else 1  # blinker index 0: its own
+            speed = 0 if gap > step / 2 else 2 if gap < -step / 2 else 1
+            actions[agent] = encode_action(attackers, speed, lie=env.attacker_lie(agent) or 0)  # blinker 0: its own
         return actions

@@ -22,10 +22,18 @@ ego uses, and drives a movement drawn from that arm.
     sub-m/s decisions that depend on it, which PPO and cloning did not find (results/league.md).
 
   With ``choose_signal`` the action also picks the blinker it shows (0 its real one, 1 right,
-  2 left; SUMO signal bits, so the lie is in its CAMs and on the car): ``action // n`` the
-  blinker, ``action % n`` the speed choice, n the speed choices above.
-* **CAMs**: one CAM attack per attacker and episode (``config.attackers.attacks``), implausible
-  ones welcome: being detected costs it nothing.
+  2 left; SUMO signal bits, so the lie is in its CAMs and on the car); with ``choose_attack``
+  its first action of the episode also picks the lie its CAMs carry for the rest of it
+  (:func:`attack_menu`, sorted by name; the lie part of later actions is ignored: a lie such as
+  eventual_stop works only if kept, and a choice made anew each step, tried on tune seeds, mixed
+  lies and hit less, results/league.md L18). An action is
+  ``speed + n * (blinker + b * lie)``, n the speed choices above, b the blinker choices (3, or
+  1 without ``choose_signal``), each missing choice counting as 0 (:func:`decode_action`).
+* **CAMs**: one CAM attack per attacker and episode, drawn from ``config.attackers.attacks``
+  (implausible ones welcome: being detected costs it nothing); with ``choose_attack``, every lie
+  of the menu runs on each of its true CAMs from the start (:class:`AttackChoice`, so a lie that
+  looks back has its history) and the one its first action chose is sent (the drawn one before
+  it). Its final info's ``attack`` is the lie it sent.
 * **Reward** per decision step: ``hit_reward`` for a collision with an ego (SUMO's collision
   report, the ground truth), ``other_collision_reward`` for a collision with anything else,
   otherwise ``step_reward`` plus ``approach_reward_per_m`` times the metres by which the true
@@ -43,6 +51,7 @@ import math
 
 import numpy as np
 
+from arena import registry
 from arena.junction import movement_edges
 
 MIN_APPROACH_SPEED_MPS = 2.0  # an interceptor creeps rather than stops while it waits for its target
@@ -75,17 +84,85 @@ def speed_choices(config) -> int:
     return len(config.arrival_delays_s) if config.action == "arrival" else 3
 
 
+def attack_mix(config) -> dict[str, float]:
+    """CAM attack -> weight of an attacker of ``config``: its ``attacks``, or the active-evident
+    kind's defaults when empty."""
+    return dict(config.attacks) or dict(registry.default_attacks("active_evident"))
+
+
+def attack_menu(config) -> tuple[str, ...]:
+    """The lies an attacker of ``config`` chooses among: with ``choose_attack``, the attacks of its
+    mix with weight > 0, sorted by name; () without the choice."""
+    if not config.choose_attack:
+        return ()
+    return tuple(sorted(name for name, weight in attack_mix(config).items() if weight > 0))
+
+
+def _sizes(config) -> tuple[int, int, int]:
+    return speed_choices(config), len(SIGNAL_BITS) if config.choose_signal else 1, max(len(attack_menu(config)), 1)
+
+
 def action_count(config) -> int:
     """The size of an attacker's Discrete action space (see the module docstring)."""
-    return speed_choices(config) * (len(SIGNAL_BITS) if config.choose_signal else 1)
+    n, blinkers, lies = _sizes(config)
+    return n * blinkers * lies
 
 
-def speed_and_signal(action: int, config) -> tuple[int, int | None]:
-    """(speed choice, SUMO signal bits or None to leave them) of an attacker action."""
-    n, total = speed_choices(config), action_count(config)
-    if not 0 <= action < total:
-        raise ValueError(f"attacker action {action} is not in Discrete({total})")
-    return (action % n, SIGNAL_BITS[action // n]) if config.choose_signal else (action, None)
+@dataclasses.dataclass(frozen=True)
+class AttackerAction:
+    """One decoded attacker action."""
+
+    speed: int
+    """The speed choice (an index into ``arrival_delays_s``, or faster / keep / slower)."""
+    signals: int | None
+    """SUMO signal bits to show, or None to leave them (no ``choose_signal``)."""
+    lie: int | None
+    """Index into :func:`attack_menu`, or None (no ``choose_attack``)."""
+
+
+def decode_action(action: int, config) -> AttackerAction:
+    """The choices of attacker action ``action`` (see the module docstring)."""
+    n, blinkers, lies = _sizes(config)
+    if not 0 <= action < n * blinkers * lies:
+        raise ValueError(f"attacker action {action} is not in Discrete({n * blinkers * lies})")
+    blinker, lie = (action // n) % blinkers, action // (n * blinkers)
+    return AttackerAction(action % n, SIGNAL_BITS[blinker] if config.choose_signal else None,
+                          lie if config.choose_attack else None)
+
+
+def encode_action(config, speed: int, blinker: int = 0, lie: int = 0) -> int:
+    """The attacker action of these choices (the inverse of :func:`decode_action`; ``blinker``
+    indexes SIGNAL_BITS)."""
+    n, blinkers, _ = _sizes(config)
+    return speed + n * (blinker + blinkers * lie)
+
+
+class AttackChoice:
+    """The CAM hook of an attacker that chooses its lie (``choose_attack``): one attack per lie of
+    its menu, each fed every true CAM (a lie that looks back, such as a replay, has its history
+    whichever is chosen), and the claim of ``chosen`` sent: the episode's drawn lie until the
+    attacker's first action picks one, which then stays."""
+
+    def __init__(self, attacks: list, chosen: int = 0) -> None:
+        self.attacks = attacks
+        self.chosen = chosen
+        self.locked = False
+
+    def choose(self, lie: int) -> bool:
+        """Send lie ``lie`` from now on if no lie was chosen yet; True if it was taken."""
+        if self.locked:
+            return False
+        self.chosen, self.locked = lie, True
+        return True
+
+    def bind(self, centre_xy, stop_line_distance) -> None:
+        for attack in self.attacks:
+            if hasattr(attack, "bind"):
+                attack.bind(centre_xy, stop_line_distance)
+
+    def __call__(self, cam: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        claims = [attack(cam.copy(), rng) for attack in self.attacks]
+        return claims[self.chosen]
 
 
 def intercept(env, me: np.ndarray, movement, top_speed_mps: float,

@@ -87,6 +87,10 @@ class CamChannel:
         self.detector = detector
         self.drop_flagged = drop_flagged
 
+    def hook(self, sender: str) -> CamHook | None:
+        """``sender``'s hook, or None when it sends the truth."""
+        return self._hooks.get(sender)
+
     def set_hook(self, sender: str, hook: CamHook | None) -> None:
         """Falsify ``sender``'s CAMs with ``hook`` from now on (None: send the truth)."""
         if hook is None:

@@ -187,6 +187,10 @@ class AttackerConfig:
     attacks: Mapping[str, float] = dataclasses.field(default_factory=dict)
     """CAM attack -> weight, one drawn per attacker and episode (parameters from
     ``adversaries.attack_params``); empty: the "active_evident" kind's default attacks."""
+    choose_attack: bool = False
+    """Its first action of an episode also chooses the lie its CAMs carry for the episode, among
+    the attacks of ``attacks`` with weight > 0 (sorted by name; ``arena.attackers``); False: the
+    lie drawn for the episode."""
     hit_reward: float = 100.0
     """Reward for a collision with an ego (SUMO's collision report)."""
     other_collision_reward: float = -10.0

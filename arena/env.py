@@ -39,8 +39,8 @@ from pettingzoo import ParallelEnv
 
 from arena.cam import CAM_FIELDS, CamChannel
 from arena import registry
-from arena.attackers import AttackerTrack, action_count, final_info as attacker_final_info, intercept, nearest_ego
-from arena.attackers import speed_and_signal
+from arena.attackers import AttackChoice, AttackerTrack, action_count, attack_menu, attack_mix, decode_action
+from arena.attackers import final_info as attacker_final_info, intercept, nearest_ego
 from arena.attackers import step_reward as attacker_step_reward
 from arena.config import AdversaryConfig, ConfigError, EnvConfig
 from arena.geometry import PairMinima, PathHistory
@@ -123,10 +123,11 @@ class IntersectionEnv(ParallelEnv):
                               f"{self.scenario.name!r} has {len(self.scenario.arms)} arms and {config.n_egos} egos")
         self._attacker_attacks = {}
         if n_attackers:
-            self._attacker_attacks = dict(config.attackers.attacks) or dict(registry.default_attacks("active_evident"))
+            self._attacker_attacks = attack_mix(config.attackers)
             unknown = sorted(set(self._attacker_attacks) - set(registry.attack_names()))
             if unknown:
                 raise ConfigError(f"attackers.attacks: unknown CAM attack {unknown[0]!r}; known: {registry.attack_names()}")
+        self._attack_menu = attack_menu(config.attackers)
         self.roles = {**{a: "ego" for a in ego_ids(config.n_egos)}, **{a: "attacker" for a in attacker_ids(n_attackers)}}
         self.possible_agents = list(self.roles)
         self.agents: list[str] = []
@@ -204,8 +205,15 @@ class IntersectionEnv(ParallelEnv):
         for vehicle_id, behaviour in self._adversaries.items():
             self._install_attack(vehicle_id, behaviour.attack)
         params = self.config.adversaries.attack_params
+        menu = self._attack_menu
         for spec in population.attackers:
-            if spec.attack is not None:
+            if menu:  # every lie of its menu runs; its first action chooses the one sent, the drawn one until then
+                attacks = [registry.make_attack(name, params.get(name, {}),
+                                                np.random.default_rng(int(rng.integers(0, 2**63 - 1))))
+                           for name in menu]
+                drawn = menu.index(spec.attack) if spec.attack in menu else 0
+                self._install_attack(spec.vehicle_id, AttackChoice(attacks, drawn))
+            elif spec.attack is not None:
                 own_rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
                 self._install_attack(spec.vehicle_id,
                                      registry.make_attack(spec.attack, params.get(spec.attack, {}), own_rng))
@@ -364,6 +372,12 @@ class IntersectionEnv(ParallelEnv):
     def active_egos(self) -> list[tuple[str, str, np.ndarray]]:
         """(agent, route id, true state row) of every ego still driving its test."""
         return [(agent, track.route_id, track.last_row) for agent, track in self._tracks.items() if track.active]
+
+    def attacker_lie(self, agent: str) -> int | None:
+        """The index in ``arena.attackers.attack_menu`` of the lie learned attacker ``agent`` sends
+        now (the episode's drawn one until its first action chooses), or None when it does not choose."""
+        hook = self.channel.hook(agent)
+        return hook.chosen if isinstance(hook, AttackChoice) else None
 
     def attacker_route(self, agent: str) -> str:
         """The route id a learned attacker agent drives."""
@@ -547,9 +561,12 @@ class IntersectionEnv(ParallelEnv):
     def _attacker_acts(self, agent: str, action: int) -> None:
         track = self._attackers[agent]
         attackers = self.config.attackers
-        choice, signals = speed_and_signal(action, attackers)
+        decoded = decode_action(action, attackers)
+        choice, signals = decoded.speed, decoded.signals
         if not track.active:
             return
+        if decoded.lie is not None and self.channel.hook(agent).choose(decoded.lie):
+            track.attack = self._attack_menu[decoded.lie]
         vehicle = self.sim.sumo.vehicle
         top = self.attacker_top_speed_mps
         if attackers.action == "arrival":

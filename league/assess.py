@@ -38,6 +38,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from arena.config import AttackerConfig, ConfigError, config_from_dict
 from arena.records import read_records, write_records
 from arena.splits import split_seeds
 from arena.stats import paired_difference, rate_interval
@@ -78,6 +79,7 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
     out = run_dir / "assessment"
     records = out / "records"
     egos = assessed_egos(run_dir, league, controls)
+    require_same_attacker_body(league, config)
     out.mkdir(parents=True, exist_ok=True)
     settings = json.loads(json.dumps({"egos": {k: str(v) for k, v in egos.items()},
                                       "exploit": dataclasses.asdict(config)}, default=list))
@@ -128,6 +130,18 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
                   sigma=sigma, split=config.split, seeds=[int(s) for s in seeds], attacker_steps=config.attacker_steps)
     (out / "summarize.json").write_text(json.dumps(inputs, indent=2))
     return load_assessment(run_dir)
+
+
+def require_same_attacker_body(league: dict, config: ExploitConfig) -> None:
+    """A ConfigError unless the best responses and the replayed league attackers get the body the
+    league's attackers trained in: ``config.attackers`` equal to the league's ``env.attackers``
+    (the count aside), as an attacker checkpoint acts in its own action space."""
+    trained = config_from_dict(AttackerConfig, {**league["env"].get("attackers", {}), "count": 0})
+    for field in dataclasses.fields(AttackerConfig):
+        if field.name != "count" and getattr(trained, field.name) != getattr(config.attackers, field.name):
+            raise ConfigError(f"attackers.{field.name}: the league's attackers trained with "
+                              f"{getattr(trained, field.name)!r}, the assessment's config says "
+                              f"{getattr(config.attackers, field.name)!r}; give it the league's attacker body")
 
 
 def recompute_assessment(run_dir: str | Path) -> dict | None:

@@ -183,3 +183,73 @@ def test_arrival_actions_choose_when_to_reach_the_ego_s_path(make_env):
 def test_a_bad_attacker_action_setting_names_its_field(make_env, field, value, message):
     with pytest.raises(ConfigError, match=message):
         make_env(attackers={**ATTACKER, field: value})
+
+
+CHOOSER = {"count": 1, "action": "arrival", "arrival_delays_s": (-1.0, 0.0, 1.0), "choose_signal": False,
+           "choose_attack": True, "attacks": {"const_speed_offset": 1.0, "const_pos_offset": 1.0, "fake_yield": 0.0}}
+
+
+@pytest.mark.parametrize("settings", [CHOOSER, {**CHOOSER, "choose_signal": True}, {**CHOOSER, "choose_attack": False},
+                                      {**CHOOSER, "action": "speed_steps"}])
+def test_attacker_actions_decode_to_every_choice_once(settings):
+    from arena.attackers import action_count, attack_menu, decode_action, encode_action
+    from arena.config import AttackerConfig
+
+    config = AttackerConfig(**settings)
+    menu = attack_menu(config)
+    assert menu == (("const_pos_offset", "const_speed_offset") if config.choose_attack else ())  # weight 0 is out
+    decoded = [decode_action(a, config) for a in range(action_count(config))]
+    assert len({(d.speed, d.signals, d.lie) for d in decoded}) == action_count(config)
+    for action, d in enumerate(decoded):
+        blinker = (-1, 1, 2).index(d.signals) if d.signals is not None else 0
+        assert encode_action(config, d.speed, blinker, d.lie or 0) == action
+    with pytest.raises(ValueError, match="not in Discrete"):
+        decode_action(action_count(config), config)
+
+
+@pytest.mark.parametrize("lie", [0, 1])
+def test_the_lie_its_first_action_chooses_is_the_one_its_cams_carry(make_env, lie):
+    """With ``choose_attack`` the first action picks the lie sent for the episode: the claims on
+    the channel are the true CAM shifted by const_pos_offset's (6, 6) m (lie 0) or slowed by
+    const_speed_offset's 5 m/s (lie 1) on every step, although later actions ask for the other
+    lie; the final info names the lie sent."""
+    env = make_env(n_egos=1, attackers=CHOOSER)
+    assert env.action_space("attacker_0").n == 3 * 2
+    env.reset(seed=0, options={"population": _duel(0.0)})
+    checked, final, step = 0, None, 0
+    while env.agents:
+        asked = lie if step == 0 else 1 - lie
+        _, _, terminations, truncations, infos = env.step(
+            {a: (1 + 3 * asked if a == "attacker_0" else 1) for a in env.agents})
+        step += 1
+        senders, true, claimed = env.channel.last_sent
+        if "attacker_0" in senders and "attacker_0" in env.agents:
+            i = list(senders).index("attacker_0")
+            shift = claimed[i] - true[i]
+            if lie == 0:
+                assert shift[1] == pytest.approx(6.0) and shift[2] == pytest.approx(6.0) and shift[3] == 0.0
+            else:
+                assert shift[1] == 0.0 and shift[2] == 0.0
+                assert claimed[i][3] == pytest.approx(max(0.0, true[i][3] - 5.0))
+            checked += 1
+        if "attacker_0" in infos and (terminations["attacker_0"] or truncations["attacker_0"]):
+            final = infos["attacker_0"]
+    assert checked > 10
+    assert final["attack"] == ("const_pos_offset", "const_speed_offset")[lie]
+
+
+def test_the_interceptor_keeps_the_lie_drawn_for_its_episode(make_env):
+    from adversaries.active import InterceptingAttacker
+    from arena.attackers import attack_menu, decode_action
+
+    env = make_env(n_egos=1, attackers=CHOOSER)
+    drawn = set()
+    for seed in range(6):
+        env.reset(seed=seed)
+        interceptor = InterceptingAttacker(env)
+        lie = env.attacker_lie("attacker_0")
+        drawn.add(lie)
+        assert attack_menu(env.config.attackers)[lie] == env.population.attackers[0].attack
+        action = interceptor.act({"attacker_0": None})["attacker_0"]
+        assert decode_action(action, env.config.attackers).lie == lie and decode_action(action, env.config.attackers).speed == 1
+    assert drawn == {0, 1}

@@ -429,3 +429,18 @@ def test_train_sigma_sets_the_ego_training_episodes_only(tmp_path, monkeypatch):
     assert evaluated and set(evaluated) == {0.3}
     with pytest.raises(ConfigError, match="train_sigma"):
         load_league_config(None, {**TINY, "train_sigma": 1.5})
+
+
+def test_assess_refuses_an_attacker_body_other_than_the_leagues():
+    """The league's attacker checkpoints act in the action space they trained in, and a best
+    response compares only in the same body: a config whose ``attackers`` differ is refused by name."""
+    from league.assess import require_same_attacker_body
+    from arena.config import AttackerConfig
+    from league.exploit import ExploitConfig
+
+    league = {"env": {"attackers": {"count": 0, "choose_attack": True, "choose_signal": False}}}
+    same = ExploitConfig(attackers=AttackerConfig(choose_attack=True, choose_signal=False))
+    require_same_attacker_body(league, same)
+    with pytest.raises(ConfigError, match="attackers.choose_attack: the league's attackers trained with True"):
+        require_same_attacker_body(league, ExploitConfig(attackers=AttackerConfig(choose_signal=False)))
+    require_same_attacker_body({"env": {"attackers": {}}}, ExploitConfig())  # a run from before the field
