@@ -36,3 +36,20 @@ def test_committed_league_assessments_recompute_from_their_records(tmp_path):
     assert assessment_tables.main(["--check", *folders]) == 0
     with pytest.raises(SystemExit, match="no assessment/summarize.json"):
         assessment_tables.main([str(tmp_path)])
+
+
+def test_fixed_attackers_drive_every_rule_and_the_interceptor_is_its_constant_action():
+    import fixed_attackers
+
+    labels = [label for label, *_ in fixed_attackers.rules()]
+    assert labels[:15] == [f"action {k}" for k in range(15)] and "uniform" in labels
+    assert {"interceptor lie eventual_stop", "interceptor lie data_replay"} <= set(labels)
+    ego, seeds = str(ROOT / "zoo" / "teacher_d_clone"), [100000, 100001, 100002]
+    drives = {label: [(r["seed"], r["agent"], r["outcome"], r["crossing_time_s"], r["min_gap_m"])
+                      for r in fixed_attackers.rule_records(ego, (label, action, None), seeds)]
+              for label, action in (("action 2", 2), ("interceptor", None), ("action 4", 4))}
+    assert len(drives["action 2"]) == 2 * len(seeds)
+    assert drives["action 2"] == drives["interceptor"]  # the rule is that constant action, drive for drive
+    assert drives["action 4"] != drives["action 2"]     # arriving a second after the ego is another drive
+    summary = fixed_attackers.drive_rule(ego, ("uniform", fixed_attackers.UNIFORM, None), seeds)
+    assert summary["drives"] == 2 * len(seeds) and 0.0 <= summary["low"] <= summary["attack_success"] <= summary["high"]
