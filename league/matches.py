@@ -30,7 +30,7 @@ import arena
 from adversaries.active import InterceptingAttacker
 from arena import registry
 from arena.config import EnvConfig, config_from_dict, config_to_dict
-from egos.checkpoint import CheckpointError, LearnedEgo, observation_env, read_meta
+from egos.checkpoint import CheckpointError, LearnedEgo, checkpoint_role, observation_env, read_meta
 from egos.policies import check_policy, make_policy
 from egos.evaluate import run_drive_tests
 from league.config import LEAGUE_OBSERVATION
@@ -67,11 +67,18 @@ def match_settings(base_env: EnvConfig, attacker_spec: str, scripted_sigma: floa
 def match_base_env(*specs: str) -> EnvConfig:
     """The base env of a match outside a league (``league pit``, ``league exploit``): the
     observation layout of the first checkpoint among ``specs`` (with the misbehaviour checks behind
-    a suspicion field, ``egos.checkpoint.observation_env``), or the league's for scripted ones."""
-    for spec in specs:
-        if scripted_name(spec) is None:
-            return config_from_dict(EnvConfig, observation_env(read_meta(spec)))
-    return EnvConfig(observation=LEAGUE_OBSERVATION)
+    a suspicion field, ``egos.checkpoint.observation_env``), or the league's for scripted ones;
+    with an attacker checkpoint among them, that attacker's body (``attackers``, the count aside:
+    it acts in the action space it trained in)."""
+    metas = {spec: read_meta(spec) for spec in specs if scripted_name(spec) is None}
+    base = (config_from_dict(EnvConfig, observation_env(next(iter(metas.values())))) if metas
+            else EnvConfig(observation=LEAGUE_OBSERVATION))
+    for meta in metas.values():
+        trained_in = meta.get("config", {}).get("env")
+        if checkpoint_role(meta) == "attacker" and trained_in is not None:
+            body = config_from_dict(EnvConfig, trained_in).attackers
+            return dataclasses.replace(base, attackers=dataclasses.replace(body, count=0))
+    return base
 
 
 def check_spec(spec: str, role: str, root: str | Path = ".") -> None:

@@ -32,7 +32,7 @@ def test_a_zoo_checkpoint_loads_and_drives_an_episode(path, make_env):
         from league.matches import match_base_env, play_match
 
         clone = str(ZOO / "teacher_d_clone")
-        rows = play_match(clone, str(path), [0], base_env=match_base_env(clone), scripted_sigma=0.0)
+        rows = play_match(clone, str(path), [0], base_env=match_base_env(clone, str(path)), scripted_sigma=0.0)
         assert len(rows) == 2 and {r["attacker"] for r in rows} == {str(path)}
         return
     env = make_env(**env_settings(str(path)))
