@@ -6,7 +6,10 @@ ego uses, and drives a movement drawn from that arm.
 
 * **Observation**: what a V2X participant has, the same layout as an ego's (``arena.observation``):
   its own true (v, x, y, extras), then the egos (its targets; every ego, nearest first), then
-  up to ``max_vehicles`` other vehicles, nearest first, all from the CAMs it receives.
+  up to ``max_vehicles`` other vehicles, nearest first, all from the CAMs it receives; with
+  ``choose_attack`` it ends in the lie it sends (one-hot over :func:`attack_menu`) and a flag
+  that it has chosen, so its critic tells the lies apart after the first decision (without
+  them the best response hit 0.113 of tune drives, with them 0.163: results/league.md L18).
   The egos cannot tell an attacker from any other vehicle: in their observation it fills an
   ordinary vehicle slot, so an ego's observation size does not depend on attackers.
 * **Action** (``config.attackers.action``), up to ``speed_factor`` times the limit, with SUMO's

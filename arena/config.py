@@ -189,8 +189,9 @@ class AttackerConfig:
     ``adversaries.attack_params``); empty: the "active_evident" kind's default attacks."""
     choose_attack: bool = False
     """Its first action of an episode also chooses the lie its CAMs carry for the episode, among
-    the attacks of ``attacks`` with weight > 0 (sorted by name; ``arena.attackers``); False: the
-    lie drawn for the episode."""
+    the attacks of ``attacks`` with weight > 0 (sorted by name; ``arena.attackers``), and its
+    observation ends in that lie (one-hot) and whether it has chosen; False: the lie drawn for
+    the episode."""
     hit_reward: float = 100.0
     """Reward for a collision with an ego (SUMO's collision report)."""
     other_collision_reward: float = -10.0

@@ -140,8 +140,13 @@ class IntersectionEnv(ParallelEnv):
         self.layouts = {"ego": self.layout,
                         "attacker": ObservationLayout(attacker_observation, n_egos=config.n_egos + 1, **scales)}
         self.attacker_top_speed_mps = self.scenario.speed_limit_mps * config.attackers.speed_factor
+        # an attacker that chooses its lie also observes it (one-hot over the menu) and whether it
+        # has chosen yet, so its critic can tell the lies apart after the first decision
+        self._lie_fields = len(self._attack_menu) + 1 if self._attack_menu else 0
         self.observation_spaces = {
-            a: gymnasium.spaces.Box(-np.inf, np.inf, (self.layouts[self.roles[a]].size,), np.float32)
+            a: gymnasium.spaces.Box(-np.inf, np.inf, (self.layouts[self.roles[a]].size
+                                                      + (self._lie_fields if self.roles[a] == "attacker" else 0),),
+                                    np.float32)
             for a in self.possible_agents
         }
         attacker_actions = action_count(config.attackers)
@@ -634,14 +639,21 @@ class IntersectionEnv(ParallelEnv):
         frame = self.layouts[self.roles[agent]].frame(own, table, fresh_after, own_slot, self._is_agent_slot, suspicion)
         k = self.config.observation.frame_stack
         if k == 1:
-            return frame
-        frames = self._frames.get(agent)
-        if new_episode or frames is None:
-            frames = self._frames[agent] = [frame] * k
+            stacked = frame
         else:
-            frames.append(frame)
-            del frames[0]
-        return np.concatenate(frames)
+            frames = self._frames.get(agent)
+            if new_episode or frames is None:
+                frames = self._frames[agent] = [frame] * k
+            else:
+                frames.append(frame)
+                del frames[0]
+            stacked = np.concatenate(frames)
+        if self._lie_fields and agent in self._attackers:
+            hook = self.channel.hook(agent)
+            lie = np.zeros(self._lie_fields, dtype=stacked.dtype)
+            lie[hook.chosen], lie[-1] = 1.0, float(hook.locked)
+            return np.concatenate([stacked, lie])
+        return stacked
 
     def _final_info(self, track: EgoTrack) -> dict[str, Any]:
         vehicles = self.population.vehicles

@@ -23,6 +23,10 @@ def test_parallel_api_with_an_attacker(make_env):
     parallel_api_test(make_env(attackers=ATTACKER), num_cycles=200)
 
 
+def test_parallel_api_with_an_attacker_that_chooses_its_lie(make_env):
+    parallel_api_test(make_env(attackers={"count": 1, "choose_attack": True}), num_cycles=200)
+
+
 def test_roles_spaces_and_an_ego_observation_that_does_not_grow(make_env):
     plain = make_env()
     size = plain.observation_space("ego_0").shape
@@ -215,12 +219,18 @@ def test_the_lie_its_first_action_chooses_is_the_one_its_cams_carry(make_env, li
     lie; the final info names the lie sent."""
     env = make_env(n_egos=1, attackers=CHOOSER)
     assert env.action_space("attacker_0").n == 3 * 2
-    env.reset(seed=0, options={"population": _duel(0.0)})
+    plain = make_env(n_egos=1, attackers={**CHOOSER, "choose_attack": False})
+    # its own observation ends in the lie it sends (one-hot over the menu) and whether it chose it
+    assert env.observation_space("attacker_0").shape[0] == plain.observation_space("attacker_0").shape[0] + 3
+    observations, _ = env.reset(seed=0, options={"population": _duel(0.0)})
+    assert list(observations["attacker_0"][-3:]) == [1.0, 0.0, 0.0]  # no lie drawn in a given population: lie 0
     checked, final, step = 0, None, 0
     while env.agents:
         asked = lie if step == 0 else 1 - lie
-        _, _, terminations, truncations, infos = env.step(
+        observations, _, terminations, truncations, infos = env.step(
             {a: (1 + 3 * asked if a == "attacker_0" else 1) for a in env.agents})
+        if "attacker_0" in observations:
+            assert list(observations["attacker_0"][-3:]) == [1.0 - lie, float(lie), 1.0]
         step += 1
         senders, true, claimed = env.channel.last_sent
         if "attacker_0" in senders and "attacker_0" in env.agents:
