@@ -28,11 +28,12 @@ def test_the_zoo_is_small_and_listed():
 def test_a_zoo_checkpoint_loads_and_drives_an_episode(path, make_env):
     meta = read_meta(path)
     assert json.loads((path / "meta.json").read_text())["weights_sha256"] == meta["weights_sha256"]
-    if checkpoint_role(meta) == "attacker":  # an attacker drives its agent against the clone, as league pit does
+    if checkpoint_role(meta) == "attacker":  # an attacker drives its agent against teacher D, as league pit does
         from league.matches import match_base_env, play_match
 
-        clone = str(ZOO / "teacher_d_clone")
-        rows = play_match(clone, str(path), [0], base_env=match_base_env(clone, str(path)), scripted_sigma=0.0)
+        # in the env it trained in (its observation and body); teacher D drives any observation
+        teacher = "scripted:cam_trusting@D"
+        rows = play_match(teacher, str(path), [0], base_env=match_base_env(str(path)), scripted_sigma=0.0)
         assert len(rows) == 2 and {r["attacker"] for r in rows} == {str(path)}
         return
     env = make_env(**env_settings(str(path)))
