@@ -158,8 +158,15 @@ def play_match(ego_spec: str, attacker_spec: str, seeds: list[int], *, base_env:
     for row in rows:
         row["policy"] = ego_name or ego_spec
         row["attacker"] = attacker_name or attacker_spec
-        row["attack_success"] = bool(row["outcome"] == "collision" and row["collision_partner_kind"] == side)
+        row["attack_success"] = attack_succeeded(row, side)
     return rows
+
+
+def attack_succeeded(row: dict, side: str) -> bool:
+    """True if the ego drive ``row`` (an ``arena.records`` row) ended in a collision, by SUMO's
+    report, with a vehicle of ``side``: "attacker" (an attacker agent) or "adversary" (one that
+    sigma brought)."""
+    return bool(row["outcome"] == "collision" and row["collision_partner_kind"] == side)
 
 
 @dataclasses.dataclass(frozen=True)

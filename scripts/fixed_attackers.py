@@ -32,7 +32,7 @@ from arena.config import AttackerConfig
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from arena.stats import rate_interval
 from egos.evaluate import run_drive_tests
-from league.matches import INTERCEPTOR, match_base_env, match_env
+from league.matches import INTERCEPTOR, attack_succeeded, match_base_env, match_env
 
 
 UNIFORM = -1  # the "action" of the rule that draws one uniformly at every decision
@@ -43,7 +43,7 @@ class FixedAttacker:
 
     name = "fixed_attacker"
 
-    def __init__(self, action: int | None, n_actions: int, rng: np.random.Generator) -> None:
+    def __init__(self, action: int, n_actions: int, rng: np.random.Generator) -> None:
         self.action, self.n_actions, self.rng = action, n_actions, rng
 
     def act(self, observations: dict) -> dict[str, int]:
@@ -63,7 +63,7 @@ def rules(body: AttackerConfig = AttackerConfig()) -> list[tuple[str, int | None
 def drive_rule(ego: str, rule: tuple[str, int | None, str | None], seeds: list[int]) -> dict:
     """One rule's drives against ``ego`` on ``seeds``: its label, rate, interval and drive count."""
     rows = rule_records(ego, rule, seeds)
-    hits = [r["outcome"] == "collision" and r["collision_partner_kind"] == "attacker" for r in rows]
+    hits = [attack_succeeded(r, "attacker") for r in rows]
     rate, low, high = rate_interval(hits, [r["seed"] for r in rows])
     return {"rule": rule[0], "attack_success": rate, "low": low, "high": high, "drives": len(rows)}
 
