@@ -45,9 +45,9 @@ from arena.stats import paired_difference, rate_interval
 from egos.checkpoint import read_meta
 from league.exploit import ExploitConfig, exploitability
 from league.matches import LEAGUE_COLUMNS, match_base_env, part_name
+from league.players import HONEST
 from league.rollouts import play_jobs
 
-HONEST = "scripted:none"
 ONE_ADVERSARY = "scripted:active_evident"  # the exploit runs' one-adversary baseline, as league exploit names it
 CONTROL_HONEST, CONTROL_SCRIPTED = "control_honest", "control_scripted"
 

@@ -51,6 +51,14 @@ class LeagueConfig:
     """How a learner draws each training episode's opponent: "pfsp" or "uniform" (league.matchmaking)."""
     fixed_share: float = 0.3
     """Share of the opponent draws spread over the fixed (scripted) members, which stay in the mix."""
+    attacker_fixed_share: float | None = None
+    """The attacker learner's own ``fixed_share`` (its fixed members are the scripted egos); None:
+    ``fixed_share``. The ego's share suits the ego; an attacker that spends most of its episodes
+    on a scripted ego learns to beat that ego rather than the league's (results/league.md L18)."""
+    honest_share: float = 0.0
+    """Share of the ego learner's training episodes in honest traffic (``scripted:none``: no
+    adversary, no attacker agent), taken before the opponent mix. Without it a league ego never
+    drives the traffic its honest success is judged in, and waiting costs it little (L18)."""
     pfsp_power: float = 2.0
     payoff_decay: float = 0.99
     """Old counts of a pair are multiplied by this when a new match of the pair is added."""
@@ -84,6 +92,9 @@ class LeagueConfig:
         _require(self.eval_episodes >= 1, "eval_episodes", f"must be >= 1, got {self.eval_episodes}")
         _require(self.matchmaking in MATCHMAKING, "matchmaking", f"must be one of {MATCHMAKING}, got {self.matchmaking!r}")
         _require(0.0 <= self.fixed_share <= 1.0, "fixed_share", f"must be in [0, 1], got {self.fixed_share}")
+        _require(self.attacker_fixed_share is None or 0.0 <= self.attacker_fixed_share <= 1.0, "attacker_fixed_share",
+                 f"must be None or in [0, 1], got {self.attacker_fixed_share}")
+        _require(0.0 <= self.honest_share < 1.0, "honest_share", f"must be in [0, 1), got {self.honest_share}")
         _require(0.0 < self.payoff_decay <= 1.0, "payoff_decay", f"must be in (0, 1], got {self.payoff_decay}")
         _require(0.0 < self.scripted_sigma <= 1.0, "scripted_sigma", f"must be in (0, 1], got {self.scripted_sigma}")
         _require(self.train_sigma is None or 0.0 < self.train_sigma <= 1.0, "train_sigma",
@@ -105,6 +116,12 @@ class LeagueConfig:
         _require(not (self.scripted_egos and missing), "env.observation.extra_fields",
                  f"the scripted egos {list(self.scripted_egos)} need {missing} too")
 
+
+    def role_fixed_share(self, role: str) -> float:
+        """The share of ``role``'s learner's opponent draws spread over the fixed members."""
+        if role == "attacker" and self.attacker_fixed_share is not None:
+            return self.attacker_fixed_share
+        return self.fixed_share
 
     @property
     def ego_train_sigma(self) -> float:

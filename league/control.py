@@ -31,6 +31,7 @@ from arena.config import config_to_dict
 from egos.checkpoint import CheckpointError, read_meta
 from league.config import LeagueConfig
 from league.matches import Opponents
+from league.players import HONEST
 from league.run import phase_plan, phase_seed, train_role
 
 CONTROL_TRAFFIC = ("honest", "scripted")
@@ -39,7 +40,7 @@ CONTROL_TRAFFIC = ("honest", "scripted")
 def control_opponents(config: LeagueConfig, traffic: str) -> Opponents:
     """The fixed opponent mix of a control (see the module docstring)."""
     if traffic == "honest":
-        return Opponents(("scripted:none",), (1.0,))
+        return Opponents((HONEST,), (1.0,))
     if traffic == "scripted":
         if not config.scripted_attackers:
             raise ValueError("--traffic scripted: the league config has no scripted_attackers")

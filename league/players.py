@@ -17,6 +17,7 @@ import dataclasses
 
 ROLES = ("ego", "attacker")
 SCRIPTED = "scripted:"
+HONEST = f"{SCRIPTED}none"  # honest traffic: no adversary, no attacker agent
 
 
 @dataclasses.dataclass(frozen=True)

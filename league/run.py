@@ -5,8 +5,9 @@ Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phas
 
 1. draws the learner's opponents from the other role's players (snapshots and the fixed
    scripted members) with PFSP or uniform matchmaking on the payoff table
-   (``league.matchmaking``); the opponent of each training episode is drawn from that mix (a
-   scripted member brings its adversaries at ``train_sigma``, by default ``scripted_sigma``);
+   (``league.matchmaking``; each role with its own fixed share); the opponent of each training
+   episode is drawn from that mix (a scripted member brings its adversaries at ``train_sigma``,
+   by default ``scripted_sigma``), and ``honest_share`` of the ego's episodes are honest traffic;
 2. trains the learner for ``ego_steps`` / ``attacker_steps`` agent steps, built from its
    ``ego_learner`` / ``attacker_learner`` section by ``egos.learner.make_learner`` (the factory
    ``egos.train`` uses, so a section means the same learner in both), starting from the weights
@@ -48,7 +49,7 @@ from league.config import LeagueConfig
 from league.matches import LEAGUE_COLUMNS, Opponents, RoleView, part_name
 from league.rollouts import RayPPO, play_jobs
 from league.matchmaking import opponent_distribution
-from league.players import Player, fixed_members, snapshot
+from league.players import HONEST, Player, fixed_members, snapshot
 from league.store import LeagueStore
 
 
@@ -119,9 +120,13 @@ class League:
             else:
                 rates.append(payoff_table.success_rate(table, p.name, me.name))
         probabilities = opponent_distribution([p.name for p in players], rates, {p.name for p in players if p.fixed},
-                                              rule=self.config.matchmaking, fixed_share=self.config.fixed_share,
+                                              rule=self.config.matchmaking, fixed_share=self.config.role_fixed_share(role),
                                               power=self.config.pfsp_power)
-        return Opponents(tuple(p.spec for p in players), tuple(float(x) for x in probabilities))
+        specs = tuple(p.spec for p in players)
+        if role == "ego" and self.config.honest_share > 0:
+            specs += (HONEST,)
+            probabilities = np.append((1.0 - self.config.honest_share) * probabilities, self.config.honest_share)
+        return Opponents(specs, tuple(float(x) for x in probabilities))
 
     # -- the loop ------------------------------------------------------------------------------------------
     def run(self) -> None:

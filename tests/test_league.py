@@ -444,3 +444,42 @@ def test_assess_refuses_an_attacker_body_other_than_the_leagues():
     with pytest.raises(ConfigError, match="attackers.choose_attack: the league's attackers trained with True"):
         require_same_attacker_body(league, ExploitConfig(attackers=AttackerConfig(choose_signal=False)))
     require_same_attacker_body({"env": {"attackers": {}}}, ExploitConfig())  # a run from before the field
+
+
+def test_each_role_draws_with_its_own_fixed_share_and_the_ego_gets_honest_traffic(tmp_path):
+    """``attacker_fixed_share`` spreads that share of the attacker's draws over the scripted egos
+    (the ego keeps ``fixed_share``); ``honest_share`` of the ego's training episodes are honest
+    traffic (``scripted:none``), the mix scaled down by the rest, and an episode drawn so drives
+    with no adversary and no attacker agent."""
+    from league.matches import RoleView
+    from league.players import HONEST
+
+    config = load_league_config(None, {**TINY, "fixed_share": 0.8, "attacker_fixed_share": 0.2, "honest_share": 0.25})
+    run = League(tmp_path / "run", config)
+    for phase, role in enumerate(("ego", "attacker")):  # one snapshot of each role beside the fixed members
+        run.store.commit_phase(phase=phase, generation=0, role=role,
+                               snapshot=Player(f"{role}@g0", role, "snapshot", f"checkpoints/{role}@g0", 0),
+                               agent_steps=1, train_s=0, evaluate_s=0, matches=[], decay=0.99, elo_k=32)
+    ego, attacker = run.opponents("ego"), run.opponents("attacker")
+    run.close()
+    ego_p, attacker_p = dict(zip(ego.specs, ego.probabilities)), dict(zip(attacker.specs, attacker.probabilities))
+    scripted = [f"scripted:{kind}" for kind in config.scripted_attackers]
+    assert ego_p[HONEST] == pytest.approx(0.25) and sum(ego_p.values()) == pytest.approx(1.0)
+    # unplayed pairs: PFSP weighs all three alike, then fixed_share 0.8 goes to the two scripted
+    assert [ego_p[s] for s in scripted] == pytest.approx([0.75 * (0.2 / 3 + 0.8 / 2)] * 2)
+    assert ego_p["checkpoints/attacker@g0"] == pytest.approx(0.75 * 0.2 / 3)
+    assert HONEST not in attacker_p  # the attacker: two egos alike, then 0.2 to the scripted one
+    assert attacker_p["scripted:cam_trusting"] == pytest.approx(0.8 / 2 + 0.2)
+    assert attacker_p["checkpoints/ego@g0"] == pytest.approx(0.8 / 2)
+    base = load_league_config(None, TINY)
+    assert base.role_fixed_share("attacker") == base.fixed_share and base.honest_share == 0.0
+    with pytest.raises(ConfigError, match="^honest_share: "):
+        load_league_config(None, {**TINY, "honest_share": 1.0})
+    with pytest.raises(ConfigError, match="^attacker_fixed_share: "):
+        load_league_config(None, {**TINY, "attacker_fixed_share": -0.1})
+    # an honest draw: no adversary share, no attacker agent; egos only
+    view = RoleView("ego", type(ego)((HONEST,), (1.0,)), base_env=config.env, scripted_sigma=0.3, seed=0)
+    view.reset(seed=5)
+    assert view._env.config.sigma == 0.0 and view._env.config.attackers.count == 0
+    assert set(view._env.roles.values()) == {"ego"}
+    view.close()
