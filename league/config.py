@@ -116,7 +116,6 @@ class LeagueConfig:
         _require(not (self.scripted_egos and missing), "env.observation.extra_fields",
                  f"the scripted egos {list(self.scripted_egos)} need {missing} too")
 
-
     def role_fixed_share(self, role: str) -> float:
         """The share of ``role``'s learner's opponent draws spread over the fixed members."""
         if role == "attacker" and self.attacker_fixed_share is not None:
