@@ -451,7 +451,7 @@ def test_each_role_draws_with_its_own_fixed_share_and_the_ego_gets_honest_traffi
     (the ego keeps ``fixed_share``); ``honest_share`` of the ego's training episodes are honest
     traffic (``scripted:none``), the mix scaled down by the rest, and an episode drawn so drives
     with no adversary and no attacker agent."""
-    from league.matches import RoleView
+    from league.matches import Opponents, RoleView
     from league.players import HONEST
 
     config = load_league_config(None, {**TINY, "fixed_share": 0.8, "attacker_fixed_share": 0.2, "honest_share": 0.25})
@@ -478,7 +478,7 @@ def test_each_role_draws_with_its_own_fixed_share_and_the_ego_gets_honest_traffi
     with pytest.raises(ConfigError, match="^attacker_fixed_share: "):
         load_league_config(None, {**TINY, "attacker_fixed_share": -0.1})
     # an honest draw: no adversary share, no attacker agent; egos only
-    view = RoleView("ego", type(ego)((HONEST,), (1.0,)), base_env=config.env, scripted_sigma=0.3, seed=0)
+    view = RoleView("ego", Opponents((HONEST,), (1.0,)), base_env=config.env, scripted_sigma=0.3, seed=0)
     view.reset(seed=5)
     assert view._env.config.sigma == 0.0 and view._env.config.attackers.count == 0
     assert set(view._env.roles.values()) == {"ego"}
