@@ -1,6 +1,6 @@
 """Training throughput of the shared-policy PPO ego, against the bare env in the same run.
 
-    python benchmarks/training_throughput.py [--steps 4096] [--rounds 4] [--json]
+    python benchmarks/training_throughput.py [--steps 4096] [--rounds 4] [--cloning-epochs N] [--json]
 
 Measures agent steps per second (one per ego per decision, 2 egos) of
 
@@ -101,15 +101,18 @@ def interleaved(env, model, warm_up: int, steps: int, rounds: int) -> tuple[floa
     return env_steps / env_s, learn_steps / learn_s, ratios
 
 
-def ppo_with_cloning(steps: int, rounds: int) -> tuple[float, float, list[float]]:
-    """(bare env, learner) agent steps/s and per-round ratios on configs/fine_tune.json's env."""
+def ppo_with_cloning(steps: int, rounds: int, n_epochs: int | None = None) -> tuple[float, float, list[float]]:
+    """(bare env, learner) agent steps/s and per-round ratios on configs/fine_tune.json's env;
+    ``n_epochs`` replaces the config's PPO epochs (None keeps them)."""
     from egos.learner import make_learner
     from egos.threads import torch_threads
     from egos.train import load_config, make_teacher
 
-    config = load_config(ROOT / "configs" / "fine_tune.json", {
-        "learner.init": str(ROOT / "zoo" / "teacher_d_clone"), "learner.ppo.critic_warmup_steps": 0,
-        "learner.cloning.demonstrations": False})
+    overrides = {"learner.init": str(ROOT / "zoo" / "teacher_d_clone"), "learner.ppo.critic_warmup_steps": 0,
+                 "learner.cloning.demonstrations": False}
+    if n_epochs is not None:
+        overrides["learner.ppo.n_epochs"] = n_epochs
+    config = load_config(ROOT / "configs" / "fine_tune.json", overrides)
     env = arena.parallel_env(config=config.env)
     try:
         with torch_threads(1):
@@ -125,6 +128,8 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=4096, help="agent steps of each turn")
     parser.add_argument("--rounds", type=int, default=4, help="turns of the env alone and of each learner")
+    parser.add_argument("--cloning-epochs", type=int, default=None,
+                        help="PPO epochs of the cloning learner (default: configs/fine_tune.json's)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     from egos.threads import torch_threads
@@ -137,7 +142,7 @@ def main(argv=None) -> dict:
             sampler_us, sb3_us = sampler_call_us(env)
     finally:
         env.close()
-    cloning_env, cloning, cloning_ratios = ppo_with_cloning(args.steps, args.rounds)
+    cloning_env, cloning, cloning_ratios = ppo_with_cloning(args.steps, args.rounds, args.cloning_epochs)
     result = {"env_agent_steps_per_s": baseline, "ppo_agent_steps_per_s": learning, "ppo_over_env": learning / baseline,
               "ppo_over_env_each_round": ratios,
               "fine_tune_env_agent_steps_per_s": cloning_env, "ppo_cloning_agent_steps_per_s": cloning,
