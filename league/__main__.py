@@ -10,6 +10,7 @@
                              [--run-dir DIR] [--workers 2]
     python -m league assess RUN_DIR --control-honest DIR --control-scripted DIR [--config configs/exploit.json]
                             [--workers 2]
+    python -m league clone-rule [--config configs/attacker_warm_start.json] [--seed S] [--out runs | --run-dir DIR]
     python -m league status RUN_DIR
     python -m league report RUN_DIR
 
@@ -23,6 +24,8 @@ reports its attack success beside the scripted baselines', paired (``league.expl
 against the scripted adversaries only, the yardsticks of a league's gain (``league.control``);
 ``assess`` measures a run's egos and controls on test seeds: exploitability, the scripted kinds,
 honest traffic, paired (``league.assess``).
+``clone-rule`` clones the interceptor rule into the learned attacker's body, a warm start for a
+best response or a league's attackers (``attacker_learner.init``, ``league.rule_clone``).
 ``status`` prints a run's players, ratings and payoff table; ``report`` writes
 ``RUN_DIR/report/report.md`` and its figures from the run's records (``league.report``).
 """
@@ -212,6 +215,11 @@ def main(argv: list[str] | None = None) -> None:
     assess_cmd.add_argument("--config", help="ExploitConfig JSON: best-response budget, episodes, split "
                                              "(configs/exploit.json)")
     assess_cmd.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
+    clone_rule = commands.add_parser("clone-rule", help="clone the interceptor rule into the learned attacker's body")
+    clone_rule.add_argument("--config", help="JSON file of RuleCloneConfig fields (configs/attacker_warm_start.json)")
+    clone_rule.add_argument("--seed", type=int)
+    clone_rule.add_argument("--out", default="runs", help="parent of a new rule-clone-<time>-seed<n> folder")
+    clone_rule.add_argument("--run-dir", help="this folder instead")
     report = commands.add_parser("report", help="write a run's Markdown report and figures from its records")
     report.add_argument("run_dir")
     status = commands.add_parser("status", help="players, ratings and payoff of a run")
@@ -228,6 +236,10 @@ def main(argv: list[str] | None = None) -> None:
             _control(args)
         elif args.command == "assess":
             _assess(args)
+        elif args.command == "clone-rule":
+            from league.rule_clone import load_rule_clone_config, make_rule_clone
+
+            make_rule_clone(load_rule_clone_config(args.config, {"seed": args.seed}), args.out, run_dir=args.run_dir)
         elif args.command == "report":
             from league.report import write_report
 

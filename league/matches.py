@@ -204,6 +204,11 @@ class RoleView(ParallelEnv):
         self.agents: list[str] = []
         self.opponent: str | None = None
 
+    @property
+    def match_env(self):
+        """The arena env of the current episode (None before the first reset)."""
+        return self._env
+
     def observation_space(self, agent):
         return self._spaces[agent][0]
 

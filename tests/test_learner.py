@@ -507,6 +507,10 @@ def test_every_committed_config_loads(path):
         check_visible_attacks(config_from_dict(SweepConfig, json.loads(path.read_text())))  # every lie reaches the policy
     elif path.name.startswith("warm_start"):
         load_warm_start_config(path)
+    elif path.name.startswith("attacker_warm_start"):
+        from league.rule_clone import load_rule_clone_config
+
+        load_rule_clone_config(path)
     else:
         load_config(path, {})
 
