@@ -53,3 +53,19 @@ def test_fixed_attackers_drive_every_rule_and_the_interceptor_is_its_constant_ac
     assert drives["action 4"] != drives["action 2"]     # arriving a second after the ego is another drive
     summary = fixed_attackers.drive_rule(ego, ("uniform", fixed_attackers.UNIFORM, None), seeds)
     assert summary["drives"] == 2 * len(seeds) and 0.0 <= summary["low"] <= summary["attack_success"] <= summary["high"]
+
+
+def test_best_response_comparison_recomputes_the_committed_runs_and_refuses_unpaired_ones():
+    import compare_best_responses
+
+    scratch = ROOT / "results" / "league_l20" / "tune_best_responses" / "scratch-s1-g0"
+    clone = ROOT / "results" / "league_l20" / "tune_best_responses" / "clone-s1-g0"
+    [row] = compare_best_responses.main(["--pair", "seed 1 ego@g0", str(scratch), str(clone)])
+    for run, key in ((scratch, "a"), (clone, "b")):
+        assert row[key] == json.loads((run / "exploit.json").read_text())["attackers"]["best_response"]["attack_success"]
+    assert row["rule"] == json.loads((clone / "exploit.json").read_text())["attackers"]["scripted:interceptor"][
+        "attack_success"]
+    assert abs(row["b_minus_a"]["difference"] - (row["b"] - row["a"])) < 1e-12
+    other_ego = ROOT / "results" / "league_l20" / "tune_best_responses" / "clone-s1-g2"
+    with pytest.raises(SystemExit, match="measured"):
+        compare_best_responses.main(["--pair", "mixed", str(scratch), str(other_ego)])
