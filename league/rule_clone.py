@@ -16,7 +16,8 @@ state with the rule's action, fits the actor-critic of ``attacker_learner`` to t
 the states' discounted returns (``egos.pretrain.clone``), and measures the greedy clone and the
 rule on the same ``tune_episodes`` tune seeds (their attack success, paired). It writes
 ``OUT/rule-clone-<time>-seed<n>/``: ``checkpoint/`` (safe format, role attacker, its meta
-carrying the summary), ``config.json`` and ``summary.json``.
+carrying the fit's summary), ``config.json`` and ``summary.json`` (the fit's and the tune
+figures).
 """
 from __future__ import annotations
 
@@ -30,13 +31,14 @@ import numpy as np
 from adversaries.active import InterceptingAttacker
 from arena.config import AttackerConfig, _require, config_to_dict, load_config_file
 from arena.splits import split_seeds
-from arena.stats import paired_difference, rate_interval
+from arena.stats import paired_difference
 from egos.checkpoint import save_checkpoint
 from egos.learner import LearnerConfig, make_learner, refuse_unsupported
 from egos.pretrain import WarmStartConfig, clone, drive_episodes, episode_seeds
 from egos.threads import torch_threads
 from egos.train import start_run
 from league.config import small_learner
+from league.exploit import attack_success_figure
 from league.matches import INTERCEPTOR, Opponents, RoleView, check_spec, match_base_env, play_match
 
 
@@ -97,11 +99,6 @@ class _Rule:
         return InterceptingAttacker(self.view.match_env).act(observations)
 
 
-def attack_success(rows: list[dict]) -> dict:
-    rate, low, high = rate_interval([r["attack_success"] for r in rows], [r["seed"] for r in rows])
-    return {"drives": len(rows), "attack_success": rate, "low": low, "high": high}
-
-
 def make_rule_clone(config: RuleCloneConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
     """Clone the rule per ``config``; returns the clone's checkpoint folder."""
     check_spec(config.against, "ego")
@@ -134,7 +131,7 @@ def make_rule_clone(config: RuleCloneConfig, out: str | Path = "runs", *, run_di
                                         run="rule-clone"), key=lambda r: (r["seed"], r["agent"]))
                 for spec in (str(checkpoint), f"scripted:{INTERCEPTOR}")}
         cloned, rule = rows.values()
-        summary["tune"] = {"clone": attack_success(cloned), "rule": attack_success(rule),
+        summary["tune"] = {"clone": attack_success_figure(cloned), "rule": attack_success_figure(rule),
                            "clone_minus_rule": paired_difference([r["attack_success"] for r in cloned],
                                                                  [r["attack_success"] for r in rule],
                                                                  [r["seed"] for r in cloned])}
@@ -148,5 +145,3 @@ def make_rule_clone(config: RuleCloneConfig, out: str | Path = "runs", *, run_di
               f" rule {tune['rule']['attack_success']:.3f}")
     print(f"clone checkpoint: {checkpoint.resolve()}  (attacker_learner.init)")
     return checkpoint
-
-

@@ -16,8 +16,7 @@ import argparse
 
 from arena.records import read_records
 from arena.stats import paired_difference
-
-INTERCEPTOR = "scripted:interceptor"
+from league.matches import INTERCEPTOR
 
 
 def drives(run: str, attacker: str):
@@ -30,7 +29,7 @@ def interval(figure: dict) -> str:
 
 
 def compare(name: str, a_run: str, b_run: str) -> dict:
-    a, b, rule = drives(a_run, "best_response"), drives(b_run, "best_response"), drives(b_run, INTERCEPTOR)
+    a, b, rule = drives(a_run, "best_response"), drives(b_run, "best_response"), drives(b_run, f"scripted:{INTERCEPTOR}")
     keys = [list(zip(d.seed, d.agent)) for d in (a, b, rule)]
     if not keys[0] or keys[0] != keys[1] or keys[1] != keys[2]:
         raise SystemExit(f"{name}: {a_run} and {b_run} did not drive the same (seed, ego) drives")
