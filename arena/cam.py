@@ -171,6 +171,10 @@ class CamChannel:
         if len(state_rows) == 0:
             return
         range_sq = self.config.range_m ** 2
+        if valid is None and self.config.loss_prob == 0.0 and self.latency_steps == 0:
+            # the common case (no checks that drop, no loss, no latency): range and store in one call
+            _store_in_range(self._latest, state, state_rows, table_rows, sender_slots, true_cams, claimed, range_sq)
+            return
         heard = _in_range(state, state_rows, true_cams, range_sq)
         if valid is not None:  # the receivers drop what fails a check, and claims from out of range
             heard &= valid[None, :]
@@ -268,3 +272,16 @@ def _store(latest: np.ndarray, receiver_rows: np.ndarray, sender_slots: np.ndarr
         for s in range(len(sender_slots)):
             if heard[r, s]:
                 latest[receiver_rows[r], sender_slots[s], :] = claimed[s]
+
+
+@njit(cache=True)
+def _store_in_range(latest: np.ndarray, state: np.ndarray, receiver_rows: np.ndarray, table_rows: np.ndarray,
+                    sender_slots: np.ndarray, true_cams: np.ndarray, claimed: np.ndarray, range_sq: float) -> None:
+    """:func:`_in_range` on the true CAMs, then :func:`_store` of the claimed ones, in one call."""
+    for r in range(len(receiver_rows)):
+        rx, ry = state[receiver_rows[r], 0], state[receiver_rows[r], 1]
+        for s in range(len(true_cams)):
+            dx = rx - true_cams[s, X]
+            dy = ry - true_cams[s, Y]
+            if dx * dx + dy * dy <= range_sq:
+                latest[table_rows[r], sender_slots[s], :] = claimed[s]

@@ -245,6 +245,7 @@ class IntersectionEnv(ParallelEnv):
         self._collisions: list[dict] = []
         self._seen_pairs: set[frozenset] = set()
         self._step_index = 0
+        self._time_s = 0.0
         self._ids: tuple[str, ...] = ()
         self._state = np.zeros((0, 6))
         self._frames: dict[str, list[np.ndarray]] = {}
@@ -288,9 +289,10 @@ class IntersectionEnv(ParallelEnv):
             sumo.vehicle.setSpeed(agent, target)
         for track in self._tracks.values():
             track.step_closeness = 0.0
+        acting = [self._track(a) for a in self.agents]
         for _ in range(self.steps_per_action):
             self._advance()
-            if not any(self._track(a).active for a in self.agents):
+            if not any(t.active for t in acting):
                 break
         truncate = self._step_index - self._start_step >= self.max_episode_steps
         now = self._now()
@@ -398,7 +400,8 @@ class IntersectionEnv(ParallelEnv):
 
     # -- internals -----------------------------------------------------------------------------------
     def _now(self) -> float:
-        return round(self._step_index * STEP_LENGTH_S, 6)
+        """Simulation time [s] (set once per SUMO step by _advance)."""
+        return self._time_s
 
     def _install_attack(self, vehicle_id: str, attack) -> None:
         """Make ``attack`` the hook of ``vehicle_id``'s CAMs; an attack that needs the junction
@@ -445,9 +448,9 @@ class IntersectionEnv(ParallelEnv):
     def _advance(self) -> None:
         """One SUMO step, and everything that must be seen in it."""
         sumo = self.sim.sumo
-        sumo.simulationStep()
+        self.sim.step(0.0)
         self._step_index += 1
-        now = self._now()
+        self._time_s = now = round(self._step_index * STEP_LENGTH_S, 6)
         ids = self._states.ids()
         # A collision removes both parties, so the step before is the only place left to
         # find where the crash happened (see _on_collisions).
@@ -608,7 +611,7 @@ class IntersectionEnv(ParallelEnv):
         and cannot meet within the TTC horizon. The ego's overall minimum gap also takes the
         circle clearance of screened-out pairs, a lower bound above GAP_EXACT_BELOW_M.
         """
-        key = tuple((track.index, row) for track, row in active_rows)
+        key = [(track.index, row) for track, row in active_rows]
         if key != self._closeness_key:  # the examined egos changed (they rarely do)
             self._closeness_key = key
             self._closeness_rows = (np.array([row for _, row in key], dtype=np.int64),

@@ -88,6 +88,7 @@ class SumoSimulation:
         self.gui = gui
         self.extra_args = tuple(extra_args)
         self.sumo = None  # the handle: the libsumo module or a traci Connection
+        self.step = None  # while running: advance one step, ``step(0.0)`` (SUMO's own step function)
         self.seed: int | None = None
         self._label: str | None = None
         self._error_log = Path(tempfile.gettempdir()) / f"arena-sumo-{os.getpid()}-{id(self)}.log"
@@ -139,6 +140,11 @@ class SumoSimulation:
                 raise SumoStartError(self._start_error_message(exc)) from None
             _libsumo_holder = self
             self.sumo = libsumo
+            from libsumo import _libsumo as flat
+
+            # libsumo.simulationStep wraps this call in two Python frames (and traci's step
+            # listeners, which nothing here uses): about 1 µs of every 0.1 s step
+            self.step = flat.simulation_step
         else:
             import traci
 
@@ -151,6 +157,7 @@ class SumoSimulation:
                 self._reap_child()
                 raise SumoStartError(message) from None
             self.sumo = traci.getConnection(self._label)
+            self.step = self.sumo.simulationStep
         self.seed = int(seed)
 
     def restart(self, seed: int) -> None:
@@ -163,7 +170,7 @@ class SumoSimulation:
         global _libsumo_holder
         if self.sumo is None:
             return
-        handle, self.sumo = self.sumo, None
+        handle, self.sumo, self.step = self.sumo, None, None
         self._close_quietly(handle)
         if _libsumo_holder is self:
             _libsumo_holder = None
@@ -246,6 +253,7 @@ class VehicleStates:
 
             self._getters = (flat.vehicle_getPosition, flat.vehicle_getSpeed, flat.vehicle_getAngle,
                              flat.vehicle_getSignals)
+            self._get_ids = flat.vehicle_getIDList
         else:
             self._getters = (vehicle.getPosition, vehicle.getSpeed, vehicle.getAngle, vehicle.getSignals)
         self._last_speed = np.full(n_slots, np.nan)
@@ -255,8 +263,11 @@ class VehicleStates:
 
     def read(self, ids: Sequence[str], slots: np.ndarray) -> np.ndarray:
         position, speed, angle, signals = self._getters
-        state = np.array([(*position(v), speed(v), angle(v), 0.0, signals(v)) for v in ids],
-                         dtype=float).reshape(len(ids), 6)
+        values: list = []  # one flat list: numpy builds it faster than a list of rows
+        for v in ids:
+            x, y = position(v)
+            values += (x, y, speed(v), angle(v), 0.0, signals(v))
+        state = np.array(values, dtype=float).reshape(len(ids), 6)
         if _derive_acceleration(slots, state, self._last_speed, STEP_LENGTH_S):
             for row in np.flatnonzero(np.isnan(state[:, 4])).tolist():
                 state[row, 4] = self._get_acceleration(ids[row])
