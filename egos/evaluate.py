@@ -38,18 +38,24 @@ from egos.threads import torch_threads
 
 def run_drive_tests(env, policy, seeds: list[int], *, run: str, progress: tqdm | None = None,
                     sigma_train: float = float("nan")) -> list[dict]:
-    """Run one episode per seed with ``policy``; returns the per-ego records."""
+    """Run one episode per seed with ``policy``; returns the per-ego records.
+
+    It drives on one torch thread (restored after): a learned ego's forward pass is tiny, and a
+    second thread that spins against SUMO or another run on the other core costs ~10x
+    (measured: 3 s per episode; in 2026-12-18's `league pit` beside another run, 5 s per
+    episode with two threads)."""
     rows = []
-    for episode, seed in enumerate(seeds):
-        observations, _ = env.reset(seed=seed)
-        finals = {}
-        while env.agents:
-            observations, _, terminations, truncations, infos = env.step(policy.act(observations))
-            finals.update({a: infos[a] for a in infos if terminations[a] or truncations[a]})
-        rows += episode_records(env, finals, run=run, policy=policy.name, seed=seed, episode=episode,
-                                sigma_train=sigma_train)
-        if progress is not None:
-            progress.update(1)
+    with torch_threads(1):
+        for episode, seed in enumerate(seeds):
+            observations, _ = env.reset(seed=seed)
+            finals = {}
+            while env.agents:
+                observations, _, terminations, truncations, infos = env.step(policy.act(observations))
+                finals.update({a: infos[a] for a in infos if terminations[a] or truncations[a]})
+            rows += episode_records(env, finals, run=run, policy=policy.name, seed=seed, episode=episode,
+                                    sigma_train=sigma_train)
+            if progress is not None:
+                progress.update(1)
     return rows
 
 
@@ -106,9 +112,7 @@ def evaluate(policies: list[str], sigmas: list[float], kinds: list[str], seeds: 
             if "observation" in needs:  # a policy that reads the observation (a checkpoint, cam_trusting)
                 require_visible_attacks(config)  # sees every lie of the cell
             plan.append((name, kind, sigma, settings))
-    # One torch thread while driving (restored after): a learned ego's forward pass is tiny, and
-    # a second thread that spins against SUMO or another run on the other core costs ~10x
-    # (measured: 3 s per episode).
+    # one torch thread while driving: see run_drive_tests
     with torch_threads(1), tqdm(total=len(plan) * len(seeds), desc="drive tests", unit="episode") as progress:
         for name, kind, sigma, settings in plan:
             env = arena.parallel_env(**settings)

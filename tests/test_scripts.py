@@ -69,3 +69,26 @@ def test_best_response_comparison_recomputes_the_committed_runs_and_refuses_unpa
     other_ego = ROOT / "results" / "league_l20" / "tune_best_responses" / "clone-s1-g2"
     with pytest.raises(SystemExit, match="measured"):
         compare_best_responses.main(["--pair", "mixed", str(scratch), str(other_ego)])
+
+
+def test_honest_timeouts_tells_a_mutual_wait_from_a_late_crossing(monkeypatch):
+    import honest_timeouts
+
+    class AlwaysBrake:  # both egos brake to a stop on their approaches and wait out the episode
+        def act(self, observations):
+            return {agent: 2 for agent in observations}
+
+    monkeypatch.setattr(honest_timeouts, "make_policy", lambda *args: AlwaysBrake())
+    rows = honest_timeouts.timeouts("keep_speed", [100000])
+    assert [r["agent"] for r in rows] == ["ego_0", "ego_1"]
+    assert all(r["speed_mps"] == 0.0 and r["centre_m"] > honest_timeouts.OUTSIDE_M for r in rows)
+    assert honest_timeouts.summary(rows, 2) == {"drives": 2, "timeouts": 2, "standing": 2, "moving": 0,
+                                                "mutual_wait_episodes": 1}
+    late = [{"seed": 1, "agent": "ego_0", "speed_mps": 8.0, "centre_m": 30.0},
+            {"seed": 1, "agent": "ego_1", "speed_mps": 0.0, "centre_m": 35.0},
+            {"seed": 2, "agent": "ego_0", "speed_mps": 0.0, "centre_m": 5.0},
+            {"seed": 2, "agent": "ego_1", "speed_mps": 0.0, "centre_m": 40.0}]
+    assert honest_timeouts.summary(late, 4) == {"drives": 4, "timeouts": 4, "standing": 3, "moving": 1,
+                                                "mutual_wait_episodes": 0}
+    monkeypatch.undo()
+    assert honest_timeouts.timeouts("keep_speed", [100000]) == []  # keep_speed never waits
