@@ -23,6 +23,7 @@ import arena
 from arena.config import EnvConfig, config_from_dict
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.policies import env_settings, make_policy
+from egos.threads import torch_threads
 
 STANDING_MPS = 0.1   # below this an ego stands [m/s]
 OUTSIDE_M = 20.0     # farther than this from the centre an ego is on its approach [m]
@@ -35,14 +36,15 @@ def timeouts(ego: str, seeds) -> list[dict]:
     cx, cy = env.scenario.centre_xy
     rows = []
     try:
-        for seed in seeds:
-            observations, _ = env.reset(seed=int(seed))
-            while env.agents:
-                observations, _, _, truncations, _ = env.step(policy.act(observations))
-                for agent in [a for a, timed_out in truncations.items() if timed_out]:
-                    row = env.vehicle_row(agent)  # a timed-out ego is still on the road
-                    rows.append({"seed": int(seed), "agent": agent, "speed_mps": float(row[2]),
-                                 "centre_m": math.hypot(row[0] - cx, row[1] - cy)})
+        with torch_threads(1):  # tiny forward passes (egos.evaluate.run_drive_tests)
+            for seed in seeds:
+                observations, _ = env.reset(seed=int(seed))
+                while env.agents:
+                    observations, _, _, truncations, _ = env.step(policy.act(observations))
+                    for agent in [a for a, timed_out in truncations.items() if timed_out]:
+                        row = env.vehicle_row(agent)  # a timed-out ego is still on the road
+                        rows.append({"seed": int(seed), "agent": agent, "speed_mps": float(row[2]),
+                                     "centre_m": math.hypot(row[0] - cx, row[1] - cy)})
     finally:
         env.close()
     return rows
@@ -67,14 +69,15 @@ def main(argv=None) -> dict:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     seeds = split_seeds(args.split, args.episodes)
-    results = {ego: summary(timeouts(ego, seeds), 2 * len(seeds)) for ego in args.egos}
-    for ego, s in results.items():
+    results = {}
+    for ego in args.egos:
+        results[ego] = s = summary(timeouts(ego, seeds), 2 * len(seeds))
         if args.json:
-            print(json.dumps({"ego": ego, **s}))
+            print(json.dumps({"ego": ego, **s}), flush=True)
         else:
             print(f"{ego}: {s['timeouts']} timeouts in {s['drives']} honest drives ({args.split} split): "
                   f"{s['standing']} standing, {s['moving']} moving; {s['mutual_wait_episodes']} episodes with "
-                  f"both egos standing over {OUTSIDE_M:.0f} m from the centre")
+                  f"both egos standing over {OUTSIDE_M:.0f} m from the centre", flush=True)
     return results
 
 
