@@ -12,6 +12,9 @@ episode are a cluster, not independent draws. Every interval here clusters by ep
 * :func:`paired_difference`: two policies on the same drives (same seed, same ego), the
   difference of their rates with a cluster-robust interval over the shared episodes, and
   McNemar's exact test on the discordant drives (:func:`mcnemar_exact`).
+* :func:`crossed_bootstrap`: a mean over training seeds and episodes, each training seed's
+  policies driven on the same episodes, with an interval that carries both the learner's spread
+  between seeds and the traffic's between episodes.
 """
 from __future__ import annotations
 
@@ -102,3 +105,25 @@ def paired_difference(a: Sequence[bool], b: Sequence[bool], clusters: Sequence |
     return {"drives": len(a), "rate_a": float(a.mean()) if len(a) else math.nan,
             "rate_b": float(b.mean()) if len(b) else math.nan, "difference": diff, "low": low, "high": high,
             "only_a": only_a, "only_b": only_b, "mcnemar_p": mcnemar_exact(only_a, only_b)}
+
+
+def crossed_bootstrap(table, *, resamples: int = 4000, seed: int = 0) -> tuple[float, float, float]:
+    """(mean, low, high) of a (training seeds x episodes) table of per-cell values (e.g. an
+    episode's mean DT over its egos, or a paired difference of two policies on that episode)
+    with the 95 % percentile interval of the crossed ("pigeonhole") bootstrap (Owen 2007, Ann.
+    Appl. Stat. 1(2)): rows and columns are resampled with replacement independently, so the
+    interval widens with the spread between training seeds as well as between episodes (it is
+    mildly conservative). With one training seed it is the episode-clustered bootstrap. The draws
+    come from ``seed``, so the same table gives the same interval, bit for bit."""
+    table = np.asarray(table, dtype=float)
+    if table.ndim != 2 or table.size == 0:
+        raise ValueError(f"crossed_bootstrap: needs a non-empty (seeds x episodes) table, got shape {table.shape}")
+    if np.isnan(table).any():
+        raise ValueError("crossed_bootstrap: the table has gaps (NaN); every seed must have every episode")
+    rows, columns = table.shape
+    rng = np.random.default_rng(seed)
+    row_weights = rng.multinomial(rows, np.full(rows, 1.0 / rows), size=resamples) / rows
+    column_weights = rng.multinomial(columns, np.full(columns, 1.0 / columns), size=resamples) / columns
+    means = np.einsum("bs,se,be->b", row_weights, table, column_weights)
+    low, high = np.percentile(means, [2.5, 97.5])
+    return float(table.mean()), float(low), float(high)

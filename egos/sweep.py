@@ -1,13 +1,25 @@
 """The paper's sweep (eq. 7-8): train pi_i for each sigma_i, then drive every pi_i at every sigma_j.
 
-    python -m egos.sweep --config configs/fig2_step1_active_evident.json [--out runs]
+    python -m egos.sweep --config configs/fig2_plain.json [--out runs]
+
+For each training seed (``seeds``) the sweep makes, in order:
+
+* the seed's warm start (``warm_start``: a warm-start config file, ``egos.warm_start``, made
+  with that seed inside the sweep), which every pi of the seed starts from;
+* pi_0 (sigma_train 0: honest traffic), shared by every adversary kind, and one pi per kind of
+  ``train_kinds`` and sigma_train > 0, trained against that kind alone;
+* every pi driven at every test cell (``egos.evaluate.cells``: honest traffic, then each kind
+  of ``test_kinds`` at each sigma_test > 0), on the same evaluation seeds for every pi and every
+  training seed, so that any two policies compare drive by drive.
 
 The sweep folder ``OUT/sweep-<name>/`` is fixed by the config's name, so running the same
-command again resumes it: a policy whose final checkpoint exists is not retrained, an
-evaluation cell (policy, kind, sigma_test) already recorded in ``progress.json`` is not driven
-again, and a cell cut off by a kill is driven again from the start: its records are one part
-named after the cell, written when the cell is complete, so a second drive replaces rather than
-duplicates them. At the end the sigma_train x sigma_test tables are written (``tables.md``, heatmaps).
+command again resumes it: a warm start or policy whose final checkpoint exists is not made
+again, an evaluation cell (policy, kind, sigma_test) already recorded in ``progress.json`` is
+not driven again, and a cell cut off by a kill is driven again from the start: its records are
+one part named after the cell, written when the cell is complete, so a second drive replaces
+rather than duplicates them. ``policies.json`` says which training seed, kind and sigma_train
+each recorded policy name stands for (``egos.fig2`` reads it). At the end the per-policy
+sigma_train x sigma_test tables are written (``tables.md``, heatmaps).
 """
 from __future__ import annotations
 
@@ -17,11 +29,12 @@ import json
 import os
 from pathlib import Path
 
-from arena.config import EnvConfig, _require, config_from_dict, config_to_dict
+from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
 from arena.records import read_records
 from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
+from egos.policies import record_name
 from egos.tables import write_tables
 from egos.train import TrainConfig, train
 
@@ -30,26 +43,84 @@ from egos.train import TrainConfig, train
 class SweepConfig:
     name: str
     """Names the sweep folder (so the same config resumes the same sweep)."""
-    sigma_train: tuple[float, ...] = (0.0, 0.2, 0.4)
+    sigma_train: tuple[float, ...] = (0.0, 0.1, 0.3, 0.5)
     train_kinds: tuple[str, ...] = ("active_evident",)
-    """Adversary kinds (equal weights) that sigma_train brings into training."""
-    sigma_test: tuple[float, ...] = (0.0, 0.2, 0.4)
+    """Adversary kinds: one pi per kind and sigma_train > 0, trained against that kind alone;
+    sigma_train 0 (honest traffic) gives one pi_0 that every kind shares."""
+    sigma_test: tuple[float, ...] = (0.0, 0.1, 0.3, 0.5)
     test_kinds: tuple[str, ...] = ("active_evident",)
     episodes: int = 200
-    """Evaluation episodes per cell (the same seeds for every policy and cell)."""
+    """Evaluation episodes per cell (the same seeds for every policy, cell and training seed)."""
     eval_split: str = "test"
     """The seed split the cells are driven on (``arena.splits``): "test" for the reported table,
     "tune" while choosing a recipe."""
+    seeds: tuple[int, ...] = (0,)
+    """Training seeds: each makes its own warm start and every pi once (``train.seed`` is
+    replaced by it), so the spread between seeds is the learner's."""
+    warm_start: str = ""
+    """A warm-start config file (``egos.warm_start``, e.g. configs/warm_start.json), made once per
+    training seed (its ``seed`` replaced) inside the sweep; every pi of that seed starts from
+    its clone (``train.learner.init``). Its env's observation and misbehaviour checks must be
+    the training env's. "": no warm start, ``train.learner.init`` as given."""
     train: TrainConfig = TrainConfig()
-    """Every pi_i's training config (its env's sigma and adversary mix are the sweep's); a shared
-    warm start goes in ``train.learner.init``, so the policies share one clone."""
+    """Every pi's training config (its env's sigma and adversary mix, and its seed, are the
+    sweep's)."""
 
     def __post_init__(self) -> None:
         _require(bool(self.name) and "/" not in self.name, "name", "must be a non-empty folder name")
         _require(len(self.sigma_train) > 0, "sigma_train", "needs at least one value")
+        _require(len(set(self.sigma_train)) == len(self.sigma_train), "sigma_train", f"has repeats: {self.sigma_train}")
         _require(self.episodes > 0, "episodes", f"must be positive, got {self.episodes}")
         _require(self.eval_split in EVALUATION_SPLITS, "eval_split",
                  f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
+        _require(len(self.seeds) > 0 and len(set(self.seeds)) == len(self.seeds), "seeds",
+                 f"needs at least one seed and no repeats, got {self.seeds}")
+        _require(len(self.train_kinds) > 0 or set(self.sigma_train) == {0.0}, "train_kinds",
+                 "needs a kind for the sigma_train values above 0")
+        if self.warm_start:
+            _require(self.train.learner.init is None, "train.learner.init",
+                     f"must be null with a warm_start (each seed starts from its own clone), got {self.train.learner.init!r}")
+            warm = self.warm_start_config()
+            for section in ("observation", "misbehaviour"):
+                _require(getattr(warm.env, section) == getattr(self.train.env, section), f"train.env.{section}",
+                         f"must be the warm start's ({self.warm_start}: {config_to_dict(getattr(warm.env, section))}); "
+                         f"got {config_to_dict(getattr(self.train.env, section))}")
+
+    def warm_start_config(self, seed: int | None = None):
+        """The warm start's config (with ``seed``, when given); a ConfigError names a missing or broken file."""
+        from egos.warm_start import load_warm_start_config
+
+        if not Path(self.warm_start).is_file():
+            raise ConfigError(f"warm_start: no such config file: {self.warm_start}")
+        try:
+            return load_warm_start_config(self.warm_start, None if seed is None else {"seed": seed})
+        except ConfigError as exc:
+            raise ConfigError(f"warm_start ({self.warm_start}): {exc}") from None
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyPlan:
+    """One pi of the sweep: its training seed, the kind it trained against ("honest" for pi_0)
+    and sigma_train, and its run folder inside the sweep."""
+    seed: int
+    kind: str
+    sigma_train: float
+
+    @property
+    def folder(self) -> str:
+        # unique across seeds and kinds: a checkpoint's record name starts with its run folder
+        return f"s{self.seed}-pi-sigma0" if self.kind == "honest" else f"s{self.seed}-pi-{self.kind}-sigma{self.sigma_train:g}"
+
+
+def policy_plan(sweep: SweepConfig) -> list[PolicyPlan]:
+    """Every pi of the sweep, seed by seed: pi_0 first (if sigma_train has 0), then each kind at
+    each sigma_train > 0."""
+    plan = []
+    for seed in sweep.seeds:
+        if 0.0 in sweep.sigma_train:
+            plan.append(PolicyPlan(seed, "honest", 0.0))
+        plan += [PolicyPlan(seed, kind, sigma) for kind in sweep.train_kinds for sigma in sweep.sigma_train if sigma > 0]
+    return plan
 
 
 def _write_json(path: Path, data) -> None:
@@ -64,15 +135,22 @@ def _env_against(sweep: SweepConfig, sigma: float, kinds) -> EnvConfig:
                                adversaries=dataclasses.replace(sweep.train.env.adversaries, mix={k: 1.0 for k in kinds}))
 
 
-def policy_config(sweep: SweepConfig, sigma: float) -> TrainConfig:
-    return dataclasses.replace(sweep.train, env=_env_against(sweep, sigma, sweep.train_kinds))
+def policy_config(sweep: SweepConfig, pi: PolicyPlan, init: str | None = None) -> TrainConfig:
+    """pi's training config: the sweep's, at its seed and sigma, against its kind, from ``init``
+    (its seed's warm start) when given."""
+    env = dataclasses.replace(sweep.train.env, sigma=0.0) if pi.kind == "honest" else \
+        _env_against(sweep, pi.sigma_train, [pi.kind])
+    learner = sweep.train.learner if init is None else dataclasses.replace(sweep.train.learner, init=init)
+    return dataclasses.replace(sweep.train, seed=pi.seed, env=env, learner=learner)
 
 
 def check_visible_attacks(sweep: SweepConfig) -> None:
     """Before anything trains: every lie of every training env and test cell changes a field of
     the policies' observation (``arena.registry.require_visible_attacks``), else a ConfigError."""
-    for sigma in sweep.sigma_train:
-        require_visible_attacks(policy_config(sweep, sigma).env)
+    for kind in sweep.train_kinds:
+        for sigma in sweep.sigma_train:
+            if sigma > 0:
+                require_visible_attacks(_env_against(sweep, sigma, [kind]))
     for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds)):
         if kind != "honest":
             require_visible_attacks(_env_against(sweep, sigma, [kind]))
@@ -86,6 +164,22 @@ def final_checkpoint(run_dir: Path, budget: int) -> Path | None:
     return run_dir / "checkpoints" / info["checkpoint"] if info["agent_steps"] >= budget else None
 
 
+def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -> str | None:
+    """The seed's warm-start clone (made now unless it exists), or None without a warm start."""
+    if not sweep.warm_start:
+        return None
+    from egos.warm_start import make_warm_start
+
+    run_dir = sweep_dir / f"s{seed}-warm-start"
+    checkpoint = run_dir / "checkpoint"
+    if (checkpoint / "meta.json").is_file() and (run_dir / "summary.json").is_file():  # summary: written last
+        log(f"warm start of seed {seed}: made, skipped")
+    else:
+        log(f"warm start of seed {seed}")
+        make_warm_start(sweep.warm_start_config(seed), run_dir=run_dir)
+    return str(checkpoint)
+
+
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
     check_visible_attacks(sweep)
     sweep_dir = Path(out) / f"sweep-{sweep.name}"
@@ -93,25 +187,30 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
     _write_json(sweep_dir / "config.json", config_to_dict(sweep))
     progress_file = sweep_dir / "progress.json"
     progress = json.loads(progress_file.read_text()) if progress_file.is_file() else {"evaluated": []}
-    policies = []
-    for sigma in sweep.sigma_train:
-        run_dir = sweep_dir / f"pi_sigma{sigma:g}"
-        config = policy_config(sweep, sigma)
+    policies, inits = [], {}
+    for pi in policy_plan(sweep):
+        if pi.seed not in inits:
+            inits[pi.seed] = seed_warm_start(sweep, sweep_dir, pi.seed, log)
+        run_dir = sweep_dir / pi.folder
+        config = policy_config(sweep, pi, inits[pi.seed])
         checkpoint = final_checkpoint(run_dir, config.budget)
         if checkpoint is None:
-            log(f"training pi for sigma_train {sigma:g}")
+            log(f"training {pi.folder}")
             train(config, run_dir=run_dir)
             checkpoint = final_checkpoint(run_dir, config.budget)
         else:
-            log(f"pi for sigma_train {sigma:g}: trained ({checkpoint.name}), skipped")
-        policies.append(str(checkpoint))
+            log(f"{pi.folder}: trained ({checkpoint.name}), skipped")
+        policies.append((pi, checkpoint))
+        _write_json(sweep_dir / "policies.json",
+                    [{"policy": record_name(str(c)), "checkpoint": str(c.relative_to(sweep_dir)), "seed": p.seed,
+                      "train_kind": p.kind, "sigma_train": p.sigma_train} for p, c in policies])
     seeds = split_seeds(sweep.eval_split, sweep.episodes)
-    for policy in policies:
+    for _, checkpoint in policies:
         for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds)):
-            key = f"{policy}|{kind}|{sigma:g}"
+            key = f"{checkpoint.relative_to(sweep_dir)}|{kind}|{sigma:g}"
             if key in progress["evaluated"]:
                 continue
-            evaluate([policy], [sigma], [kind] if kind != "honest" else [], seeds,
+            evaluate([str(checkpoint)], [sigma], [kind] if kind != "honest" else [], seeds,
                      scenario=sweep.train.env.scenario, records_dir=sweep_dir / "records", run=sweep_dir.name,
                      named_parts=True)
             progress["evaluated"].append(key)

@@ -80,3 +80,67 @@ def test_an_evaluation_of_a_checkpoint_that_cannot_see_a_lie_fails_before_drivin
     with pytest.raises(ConfigError, match="fake_turn_signal"):
         evaluate([str(policy)], [0.3], ["passive_non_evident"], [100_000], records_dir=tmp_path / "r", run="x")
     assert not (tmp_path / "r").exists()
+
+
+OBSERVATION = {"extra_fields": ["heading", "signals", "present"]}
+
+
+def seeded_sweep(tmp_path, **fields):
+    """Two training seeds, two kinds, a tiny warm start per seed."""
+    warm = tmp_path / "warm.json"
+    warm.write_text(json.dumps({"teacher": "cam_trusting", "episodes": 2, "epochs": 1, "tune_episodes": 0,
+                                "env": {"observation": OBSERVATION}}))
+    return config_from_dict(SweepConfig, {
+        "name": "seeded", "sigma_train": [0.0, 0.3], "train_kinds": ["active_evident", "passive_non_evident"],
+        "sigma_test": [0.0], "test_kinds": [], "episodes": 1, "seeds": [3, 4], "warm_start": str(warm),
+        "train": {"budget": 64, "checkpoint_every": 64, "env": {"observation": OBSERVATION},
+                  "learner": {"ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1}}}, **fields})
+
+
+def test_each_seed_makes_its_warm_start_once_and_every_kind_shares_its_pi_0(tmp_path):
+    from egos.checkpoint import read_meta
+
+    messages = []
+    sweep = seeded_sweep(tmp_path)
+    sweep_dir = run_sweep(sweep, tmp_path, log=messages.append)
+    policies = json.loads((sweep_dir / "policies.json").read_text())
+    # per seed: pi_0, and one pi per kind at sigma 0.3
+    assert [(p["seed"], p["train_kind"], p["sigma_train"]) for p in policies] == [
+        (s, k, sigma) for s in (3, 4) for k, sigma in
+        (("honest", 0.0), ("active_evident", 0.3), ("passive_non_evident", 0.3))]
+    records = read_records(sweep_dir / "records")
+    assert sorted(records["policy"].unique()) == sorted(p["policy"] for p in policies)  # names tell seeds apart
+    for entry in policies:
+        config = read_meta(sweep_dir / entry["checkpoint"])["config"]
+        assert config["seed"] == entry["seed"]
+        assert config["env"]["sigma"] == entry["sigma_train"]
+        if entry["train_kind"] != "honest":
+            assert config["env"]["adversaries"]["mix"] == {entry["train_kind"]: 1.0}
+        warm = sweep_dir / f"s{entry['seed']}-warm-start"
+        assert config["learner"]["init"] == str(warm / "checkpoint")  # its own seed's clone
+        assert json.loads((warm / "config.json").read_text())["seed"] == entry["seed"]
+    clones = sorted(p.stat().st_mtime_ns for p in sweep_dir.glob("s*-warm-start/checkpoint/weights.safetensors"))
+    assert len(clones) == 2
+
+    messages.clear()
+    run_sweep(sweep, tmp_path, log=messages.append)
+    assert sum("warm start" in m and "skipped" in m for m in messages) == 2
+    assert sum("trained" in m and "skipped" in m for m in messages) == 6
+    assert sorted(p.stat().st_mtime_ns for p in sweep_dir.glob("s*-warm-start/checkpoint/weights.safetensors")) == clones
+
+
+def test_a_warm_start_that_is_missing_or_does_not_fit_the_training_env_is_refused(tmp_path):
+    import pytest
+
+    from arena.config import ConfigError
+
+    with pytest.raises(ConfigError, match="warm_start: no such config file: .*nowhere.json"):
+        seeded_sweep(tmp_path, warm_start=str(tmp_path / "nowhere.json"))
+    with pytest.raises(ConfigError, match=r"train.env.observation: must be the warm start's"):
+        seeded_sweep(tmp_path, train={"env": {"observation": {"extra_fields": ["signals"]}}})
+    with pytest.raises(ConfigError, match="train.learner.init: must be null with a warm_start"):
+        seeded_sweep(tmp_path, train={"env": {"observation": OBSERVATION}, "learner": {"init": "zoo/teacher_d_clone"}})
+    (tmp_path / "broken.json").write_text('{"episodes": -1}')
+    with pytest.raises(ConfigError, match=r"warm_start \(.*broken.json\): episodes"):
+        seeded_sweep(tmp_path, warm_start=str(tmp_path / "broken.json"))
+    assert not list(tmp_path.rglob("*.safetensors"))

@@ -1,0 +1,123 @@
+"""The Fig. 2 report: its numbers from known records, its verdicts, and byte-for-byte regeneration."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from arena.records import write_records
+from arena.stats import crossed_bootstrap
+from egos.fig2 import load_sweep, write_report
+
+EPISODES = list(range(100_000, 100_010))
+SEEDS = (0, 1)
+
+
+def fake_sweep(folder, outcomes):
+    """A sweep folder whose records are made up: ``outcomes[(train_kind, sigma_train)][(cell, sigma)]``
+    gives, per episode index, the two egos' outcomes."""
+    policies, rows = [], []
+    for seed in SEEDS:
+        for (train_kind, sigma_train), cells in outcomes.items():
+            name = f"s{seed}-{train_kind}-{sigma_train:g}/step-1"
+            policies.append({"policy": name, "checkpoint": name, "seed": seed, "train_kind": train_kind,
+                             "sigma_train": sigma_train})
+            for (kind, sigma), per_episode in cells.items():
+                for i, episode in enumerate(EPISODES):
+                    for agent, outcome in zip(("ego_0", "ego_1"), per_episode(i, seed)):
+                        rows.append({"policy": name, "sigma_train": sigma_train, "sigma": sigma, "seed": episode,
+                                     "agent": agent, "outcome": outcome, "dt": {"success": 1.0, "collision": 0.0}[outcome],
+                                     "adversary_mix": "" if kind == "honest" else f"{kind}:1"})
+    folder.mkdir(parents=True)
+    (folder / "policies.json").write_text(json.dumps(policies))
+    write_records(rows, folder / "records")
+    return folder
+
+
+def safe(i, seed):
+    return ("success", "success")
+
+
+def half(i, seed):  # one of the two egos crashes in every episode
+    return ("success", "collision")
+
+
+def tenth(i, seed):  # one ego crashes in every fifth episode: 0.1 of drives
+    return ("success", "collision" if i % 5 == 0 else "success")
+
+
+def sweep_outcomes(active_learns: bool = True, passive_learns: bool = True):
+    """pi_0 is hit by both kinds in half the drives; the pi trained against a kind that it learns
+    to resist is hit by that kind in a tenth of them, by the other kind as often as pi_0."""
+    def pi(kind, learns):
+        return {("honest", 0.0): safe, ("active_evident", 0.3): tenth if kind == "active_evident" and learns else half,
+                ("passive_non_evident", 0.3): tenth if kind == "passive_non_evident" and learns else half}
+    return {("honest", 0.0): {("honest", 0.0): safe, ("active_evident", 0.3): half, ("passive_non_evident", 0.3): half},
+            ("active_evident", 0.3): pi("active_evident", active_learns),
+            ("passive_non_evident", 0.3): pi("passive_non_evident", passive_learns)}
+
+
+def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_records(tmp_path):
+    plain = fake_sweep(tmp_path / "plain", sweep_outcomes())
+    robust = fake_sweep(tmp_path / "robust", sweep_outcomes(active_learns=False))
+    write_report(plain, robust, tmp_path / "out")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    step1 = summary["steps"]["1"]
+    assert step1["table"]["collision_rate"]["pi_0"]["AE 0.3"]["mean"] == 0.5
+    assert step1["table"]["collision_rate"]["pi_0.3"]["AE 0.3"]["mean"] == 0.1
+    assert step1["table"]["collision_rate"]["pi_0.3"]["AE 0.3"]["seeds"] == 2
+    assert step1["table"]["success_rate"]["pi_0"]["honest"]["mean"] == 1.0
+    assert step1["gains"]["pi_0.3"]["AE 0.3"]["mean_dt"]["mean"] == pytest.approx(0.4)
+    # step 1's pi trained against AE did not learn the passive kind: no gain there, and not in its table
+    assert "PNE 0.3" not in step1["gains"]["pi_0.3"]
+    assert step1["table"]["collision_rate"]["pi_0.3"]["PNE 0.3"]["mean"] == 0.5
+    # here the robust variant learns against the passive kind only: the hypothesis is supported
+    hypothesis = summary["hypothesis"]
+    assert hypothesis["by_sigma"]["0.3"]["gain_passive"]["mean"] == pytest.approx(0.4)
+    assert hypothesis["by_sigma"]["0.3"]["gain_active"]["mean"] == pytest.approx(0.0)
+    assert hypothesis["by_sigma"]["0.3"]["difference"]["low"] > 0 and hypothesis["verdict"] == "supported"
+    acceptance = summary["acceptance"]
+    assert acceptance["collision_ratio"] == pytest.approx(0.2) and acceptance["holds"] is True
+    assert acceptance["collision_difference"]["mean"] == pytest.approx(-0.4)
+    assert acceptance["honest_success_difference"]["mean"] == 0.0
+    text = (tmp_path / "out" / "tables.md").read_text()
+    assert "**Verdict at s = 0.3: supported.**" in text and "* **holds**" in text
+
+    robust_active = fake_sweep(tmp_path / "robust_active", sweep_outcomes(passive_learns=False))
+    write_report(plain, robust_active, tmp_path / "out2")
+    assert json.loads((tmp_path / "out2" / "summary.json").read_text())["hypothesis"]["verdict"] == "contradicted"
+
+
+def test_the_same_records_give_the_same_files_byte_for_byte(tmp_path):
+    plain = fake_sweep(tmp_path / "plain", sweep_outcomes())
+    robust = fake_sweep(tmp_path / "robust", sweep_outcomes(passive_learns=False))
+    write_report(plain, robust, tmp_path / "a")
+    write_report(plain, robust, tmp_path / "b")
+    files = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert files == ["collision_rate.png", "mean_dt.png", "summary.json", "tables.md"]
+    for name in files:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_a_folder_that_is_not_a_sweep_or_names_unknown_policies_is_refused(tmp_path):
+    with pytest.raises(FileNotFoundError, match="not a sweep folder"):
+        load_sweep(tmp_path, "plain")
+    folder = fake_sweep(tmp_path / "s", sweep_outcomes())
+    (folder / "policies.json").write_text(json.dumps(json.loads((folder / "policies.json").read_text())[1:]))
+    with pytest.raises(ValueError, match="policies.json does not name"):
+        load_sweep(folder, "plain")
+
+
+def test_the_crossed_bootstrap_widens_with_the_spread_between_training_seeds():
+    rng = np.random.default_rng(1)
+    episodes = rng.normal(0.0, 1.0, size=200)
+    same = np.tile(episodes, (3, 1))  # three seeds that learned the same policy
+    apart = same + np.array([[-1.0], [0.0], [1.0]])  # three seeds a unit apart
+    _, low_same, high_same = crossed_bootstrap(same)
+    mean, low_apart, high_apart = crossed_bootstrap(apart)
+    assert mean == pytest.approx(episodes.mean())
+    assert high_apart - low_apart > 3 * (high_same - low_same)
+    assert crossed_bootstrap(apart) == (mean, low_apart, high_apart)  # seeded: the same interval again
+    with pytest.raises(ValueError, match="gaps"):
+        crossed_bootstrap(np.array([[1.0, np.nan]]))
