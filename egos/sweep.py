@@ -65,6 +65,9 @@ class SweepConfig:
     train: TrainConfig = TrainConfig()
     """Every pi's training config (its env's sigma and adversary mix, and its seed, are the
     sweep's)."""
+    eval_workers: int = 1
+    """Processes that drive the evaluation cells side by side (speed only: each cell's records
+    are the same whichever process drives it)."""
 
     def __post_init__(self) -> None:
         _require(bool(self.name) and "/" not in self.name, "name", "must be a non-empty folder name")
@@ -75,6 +78,7 @@ class SweepConfig:
                  f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
         _require(len(self.seeds) > 0 and len(set(self.seeds)) == len(self.seeds), "seeds",
                  f"needs at least one seed and no repeats, got {self.seeds}")
+        _require(self.eval_workers >= 1, "eval_workers", f"must be at least 1, got {self.eval_workers}")
         _require(len(self.train_kinds) > 0 or set(self.sigma_train) == {0.0}, "train_kinds",
                  "needs a kind for the sigma_train values above 0")
         if self.warm_start:
@@ -180,6 +184,32 @@ def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -
     return str(checkpoint)
 
 
+def _drive_cell(cell) -> None:
+    checkpoint, sigma, kind, seeds, scenario, sweep_dir = cell
+    evaluate([checkpoint], [sigma], [kind] if kind != "honest" else [], seeds, scenario=scenario,
+             records_dir=Path(sweep_dir) / "records", run=Path(sweep_dir).name, named_parts=True)
+
+
+def _drive_one(item) -> str:
+    key, cell = item
+    _drive_cell(cell)
+    return key
+
+
+def _drive_cells(todo: list, workers: int):
+    """Drive the cells, yielding each one's key once its records are written. Several workers:
+    spawned processes (a fork would copy this process's SUMO connection), cells in any order,
+    each cell's records one named part, so the records do not depend on who drove what."""
+    if workers <= 1 or len(todo) <= 1:
+        for item in todo:
+            yield _drive_one(item)
+        return
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(min(workers, len(todo))) as pool:
+        yield from pool.imap_unordered(_drive_one, todo)
+
+
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
     check_visible_attacks(sweep)
     sweep_dir = Path(out) / f"sweep-{sweep.name}"
@@ -205,16 +235,15 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
                     [{"policy": record_name(str(c)), "checkpoint": str(c.relative_to(sweep_dir)), "seed": p.seed,
                       "train_kind": p.kind, "sigma_train": p.sigma_train} for p, c in policies])
     seeds = split_seeds(sweep.eval_split, sweep.episodes)
-    for _, checkpoint in policies:
-        for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds)):
-            key = f"{checkpoint.relative_to(sweep_dir)}|{kind}|{sigma:g}"
-            if key in progress["evaluated"]:
-                continue
-            evaluate([str(checkpoint)], [sigma], [kind] if kind != "honest" else [], seeds,
-                     scenario=sweep.train.env.scenario, records_dir=sweep_dir / "records", run=sweep_dir.name,
-                     named_parts=True)
-            progress["evaluated"].append(key)
-            _write_json(progress_file, progress)
+    todo = [(f"{checkpoint.relative_to(sweep_dir)}|{kind}|{sigma:g}",
+             (str(checkpoint), sigma, kind, seeds, sweep.train.env.scenario, str(sweep_dir)))
+            for _, checkpoint in policies for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds))]
+    todo = [(key, cell) for key, cell in todo if key not in progress["evaluated"]]
+    if todo:
+        log(f"evaluating {len(todo)} cells on {min(sweep.eval_workers, len(todo))} process(es)")
+    for key in _drive_cells(todo, sweep.eval_workers):
+        progress["evaluated"].append(key)  # after its records are written
+        _write_json(progress_file, progress)
     tables = write_tables(read_records(sweep_dir / "records"), sweep_dir)
     log(f"sigma tables: {tables.resolve()}")
     return sweep_dir

@@ -144,3 +144,15 @@ def test_a_warm_start_that_is_missing_or_does_not_fit_the_training_env_is_refuse
     with pytest.raises(ConfigError, match=r"warm_start \(.*broken.json\): episodes"):
         seeded_sweep(tmp_path, warm_start=str(tmp_path / "broken.json"))
     assert not list(tmp_path.rglob("*.safetensors"))
+
+
+def test_cells_driven_by_two_processes_give_the_records_of_one(tmp_path):
+    import dataclasses
+
+    one = read_records(run_sweep(tiny_sweep(), tmp_path / "one", log=lambda m: None) / "records")
+    two = read_records(run_sweep(dataclasses.replace(tiny_sweep(), eval_workers=2), tmp_path / "two",
+                                 log=lambda m: None) / "records")
+    key = ["policy", "sigma", "adversary_mix", "seed", "agent"]
+    one, two = (r.drop(columns=["run"]).sort_values(key).reset_index(drop=True) for r in (one, two))
+    assert len(one) == 16
+    assert one.equals(two)
