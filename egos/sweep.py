@@ -2,7 +2,7 @@
 
     python -m egos.sweep --config configs/fig2_plain.json [--out runs]
 
-For each training seed (``seeds``) the sweep makes, in order:
+Seed by seed (``seeds``), so that a sweep stopped part-way leaves whole seeds behind, it makes:
 
 * the seed's warm start (``warm_start``: a warm-start config file, ``egos.warm_start``, made
   with that seed inside the sweep), which every pi of the seed starts from;
@@ -27,6 +27,7 @@ import argparse
 import dataclasses
 import json
 import os
+import time
 from pathlib import Path
 
 from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
@@ -190,14 +191,15 @@ def _drive_cell(cell) -> None:
              records_dir=Path(sweep_dir) / "records", run=Path(sweep_dir).name, named_parts=True)
 
 
-def _drive_one(item) -> str:
+def _drive_one(item) -> tuple[str, float]:
     key, cell = item
+    started = time.time()
     _drive_cell(cell)
-    return key
+    return key, round(time.time() - started, 1)
 
 
 def _drive_cells(todo: list, workers: int):
-    """Drive the cells, yielding each one's key once its records are written. Several workers:
+    """Drive the cells, yielding each one's key and wall time [s] once its records are written. Several workers:
     spawned processes (a fork would copy this process's SUMO connection), cells in any order,
     each cell's records one named part, so the records do not depend on who drove what."""
     if workers <= 1 or len(todo) <= 1:
@@ -211,39 +213,57 @@ def _drive_cells(todo: list, workers: int):
 
 
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
+    """Seed by seed: the warm start, every pi, then every pi in every test cell, so a sweep
+    stopped part-way leaves whole seeds behind. ``progress.json`` keeps the cells done and the
+    wall time of each piece [s] (``wall_s``; a piece made in an earlier sitting keeps its time)."""
     check_visible_attacks(sweep)
     sweep_dir = Path(out) / f"sweep-{sweep.name}"
     sweep_dir.mkdir(parents=True, exist_ok=True)
     _write_json(sweep_dir / "config.json", config_to_dict(sweep))
     progress_file = sweep_dir / "progress.json"
-    progress = json.loads(progress_file.read_text()) if progress_file.is_file() else {"evaluated": []}
-    policies, inits = [], {}
-    for pi in policy_plan(sweep):
-        if pi.seed not in inits:
-            inits[pi.seed] = seed_warm_start(sweep, sweep_dir, pi.seed, log)
-        run_dir = sweep_dir / pi.folder
-        config = policy_config(sweep, pi, inits[pi.seed])
-        checkpoint = final_checkpoint(run_dir, config.budget)
-        if checkpoint is None:
-            log(f"training {pi.folder}")
-            train(config, run_dir=run_dir)
+    progress = json.loads(progress_file.read_text()) if progress_file.is_file() else {}
+    progress.setdefault("evaluated", [])
+    wall = progress.setdefault("wall_s", {})
+    plan = policy_plan(sweep)
+    episodes = split_seeds(sweep.eval_split, sweep.episodes)
+    trained = []
+    for seed in sweep.seeds:
+        started = time.time()
+        init = seed_warm_start(sweep, sweep_dir, seed, log)
+        if init is not None:
+            wall.setdefault(f"s{seed}-warm-start", round(time.time() - started, 1))
+        for pi in (p for p in plan if p.seed == seed):
+            started = time.time()
+            run_dir = sweep_dir / pi.folder
+            config = policy_config(sweep, pi, init)
             checkpoint = final_checkpoint(run_dir, config.budget)
-        else:
-            log(f"{pi.folder}: trained ({checkpoint.name}), skipped")
-        policies.append((pi, checkpoint))
-        _write_json(sweep_dir / "policies.json",
-                    [{"policy": record_name(str(c)), "checkpoint": str(c.relative_to(sweep_dir)), "seed": p.seed,
-                      "train_kind": p.kind, "sigma_train": p.sigma_train} for p, c in policies])
-    seeds = split_seeds(sweep.eval_split, sweep.episodes)
-    todo = [(f"{checkpoint.relative_to(sweep_dir)}|{kind}|{sigma:g}",
-             (str(checkpoint), sigma, kind, seeds, sweep.train.env.scenario, str(sweep_dir)))
-            for _, checkpoint in policies for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds))]
-    todo = [(key, cell) for key, cell in todo if key not in progress["evaluated"]]
-    if todo:
-        log(f"evaluating {len(todo)} cells on {min(sweep.eval_workers, len(todo))} process(es)")
-    for key in _drive_cells(todo, sweep.eval_workers):
-        progress["evaluated"].append(key)  # after its records are written
-        _write_json(progress_file, progress)
+            if checkpoint is None:
+                log(f"training {pi.folder}")
+                train(config, run_dir=run_dir)
+                checkpoint = final_checkpoint(run_dir, config.budget)
+                wall[pi.folder] = round(time.time() - started, 1)
+            else:
+                log(f"{pi.folder}: trained ({checkpoint.name}), skipped")
+            trained.append((pi, checkpoint))
+            _write_json(sweep_dir / "policies.json",
+                        [{"policy": record_name(str(c)), "checkpoint": str(c.relative_to(sweep_dir)), "seed": p.seed,
+                          "train_kind": p.kind, "sigma_train": p.sigma_train} for p, c in trained])
+            _write_json(progress_file, progress)
+        todo = [(f"{checkpoint.relative_to(sweep_dir)}|{kind}|{sigma:g}",
+                 (str(checkpoint), sigma, kind, episodes, sweep.train.env.scenario, str(sweep_dir)))
+                for pi, checkpoint in trained if pi.seed == seed
+                for kind, sigma in cells(list(sweep.sigma_test), list(sweep.test_kinds))]
+        todo = [(key, cell) for key, cell in todo if key not in progress["evaluated"]]
+        if todo:
+            log(f"seed {seed}: evaluating {len(todo)} cells on {min(sweep.eval_workers, len(todo))} process(es)")
+        started = time.time()
+        for key, seconds in _drive_cells(todo, sweep.eval_workers):
+            progress["evaluated"].append(key)  # after its records are written
+            wall[key] = seconds
+            _write_json(progress_file, progress)
+        if todo:
+            wall[f"s{seed}-evaluation-{len(todo)}-cells"] = round(time.time() - started, 1)
+            _write_json(progress_file, progress)
     tables = write_tables(read_records(sweep_dir / "records"), sweep_dir)
     log(f"sigma tables: {tables.resolve()}")
     return sweep_dir

@@ -121,6 +121,11 @@ def test_each_seed_makes_its_warm_start_once_and_every_kind_shares_its_pi_0(tmp_
         assert json.loads((warm / "config.json").read_text())["seed"] == entry["seed"]
     clones = sorted(p.stat().st_mtime_ns for p in sweep_dir.glob("s*-warm-start/checkpoint/weights.safetensors"))
     assert len(clones) == 2
+    wall = json.loads((sweep_dir / "progress.json").read_text())["wall_s"]
+    assert {"s3-warm-start", "s4-warm-start", "s3-pi-sigma0", "s4-pi-passive_non_evident-sigma0.3"} <= set(wall)
+    # seed by seed: seed 3's cells were driven before seed 4's warm start was made
+    assert min(p.stat().st_mtime_ns for p in (sweep_dir / "records").iterdir()) < \
+        (sweep_dir / "s4-warm-start" / "config.json").stat().st_mtime_ns
 
     messages.clear()
     run_sweep(sweep, tmp_path, log=messages.append)
