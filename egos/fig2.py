@@ -142,6 +142,8 @@ def analyse(frame: pd.DataFrame) -> dict:
         if not (frame.variant == variant).any():
             continue
         policies = step_policies(frame, variant, kind)
+        if not any(train_kind == kind for train_kind, _ in policies):
+            continue  # no pi of this kind yet (a pilot, or a sweep part-way)
         table = {metric: {policy_label(*p): {cell_label(*c): estimate(value_table(frame, variant, *p, *c, metric))
                                              for c in cells} for p in policies} for metric in METRICS}
         gains = {}
