@@ -120,10 +120,11 @@ def test_cells(frame: pd.DataFrame) -> list[tuple[str, float]]:
 
 
 def step_policies(frame: pd.DataFrame, variant: str, kind: str) -> list[tuple[str, float]]:
-    """(train_kind, sigma_train) of a step's policies: the variant's pi_0, then the kind's by sigma."""
+    """(train_kind, sigma_train) of a step's policies: the variant's clone (the warm start every
+    pi started from) and pi_0, where driven, then the kind's by sigma."""
     policies = frame[frame.variant == variant][["train_kind", "sigma_train"]].drop_duplicates()
-    honest = [("honest", 0.0)] if (policies.train_kind == "honest").any() else []
-    return honest + sorted((kind, float(s)) for s in policies[policies.train_kind == kind].sigma_train)
+    start = [(k, 0.0) for k in ("clone", "honest") if (policies.train_kind == k).any()]
+    return start + sorted((kind, float(s)) for s in policies[policies.train_kind == kind].sigma_train)
 
 
 def cell_label(kind: str, sigma: float) -> str:
@@ -131,7 +132,7 @@ def cell_label(kind: str, sigma: float) -> str:
 
 
 def policy_label(train_kind: str, sigma: float) -> str:
-    return "pi_0" if train_kind == "honest" else f"pi_{sigma:g}"
+    return {"honest": "pi_0", "clone": "clone"}.get(train_kind, f"pi_{sigma:g}")
 
 
 def analyse(frame: pd.DataFrame) -> dict:
@@ -147,7 +148,7 @@ def analyse(frame: pd.DataFrame) -> dict:
         table = {metric: {policy_label(*p): {cell_label(*c): estimate(value_table(frame, variant, *p, *c, metric))
                                              for c in cells} for p in policies} for metric in METRICS}
         gains = {}
-        for p in policies[1:]:
+        for p in (p for p in policies if p[0] == kind):
             gains[policy_label(*p)] = {
                 cell_label(*c): {metric: paired(value_table(frame, variant, *p, *c, metric),
                                                 value_table(frame, variant, "honest", 0.0, *c, metric))
@@ -194,8 +195,15 @@ def acceptance(frame: pd.DataFrame) -> dict:
     honest = paired(value_table(frame, "plain", kind, s, "honest", 0.0, "success_rate"),
                     value_table(frame, "plain", "honest", 0.0, "honest", 0.0, "success_rate"))
     ratio = hits["pi_0.3"]["mean"] / hits["pi_0"]["mean"] if hits["pi_0"]["mean"] > 0 else math.nan
+    clone = {}
+    if (frame.train_kind == "clone").any():  # context: what fine-tuning did to the start, each way
+        clone = {"collisions": estimate(value_table(frame, "plain", "clone", 0.0, kind, s, "collision_rate")),
+                 "pi_0.3_minus_clone": paired(value_table(frame, "plain", kind, s, kind, s, "collision_rate"),
+                                              value_table(frame, "plain", "clone", 0.0, kind, s, "collision_rate")),
+                 "pi_0_minus_clone": paired(value_table(frame, "plain", "honest", 0.0, kind, s, "collision_rate"),
+                                            value_table(frame, "plain", "clone", 0.0, kind, s, "collision_rate"))}
     return {"measured": True, "collisions": hits, "collision_ratio": ratio, "collision_difference": difference,
-            "honest_success_difference": honest,
+            "honest_success_difference": honest, "clone": clone,
             "holds": bool(ratio <= 0.5 and difference["high"] < 0 and honest["mean"] >= -0.03)}
 
 
@@ -247,7 +255,13 @@ def markdown(result: dict) -> str:
                   f"ratio {a['collision_ratio']:.2f} (at most 0.5 asked), paired difference "
                   f"{_fmt(a['collision_difference'], True)} (its interval below 0 asked)",
                   f"* honest success, pi_0.3 minus pi_0: {_fmt(a['honest_success_difference'], True)} "
-                  "(at least -0.03 asked)", f"* **{'holds' if a['holds'] else 'fails'}**", ""]
+                  "(at least -0.03 asked)", f"* **{'holds' if a['holds'] else 'fails'}**"]
+        if a["clone"]:
+            k = a["clone"]
+            lines.append(f"* for context, the clone they both started from: {_fmt(k['collisions'])} at AE "
+                         f"{HEADLINE_SIGMA:g}; pi_0.3 minus the clone {_fmt(k['pi_0.3_minus_clone'], True)}, "
+                         f"pi_0 minus the clone {_fmt(k['pi_0_minus_clone'], True)} (paired)")
+        lines.append("")
     else:
         lines += ["not measured (no plain pi_0.3 against active-evident adversaries)", ""]
     return "\n".join(lines)

@@ -8,7 +8,7 @@ Seed by seed (``seeds``), so that a sweep stopped part-way leaves whole seeds be
   with that seed inside the sweep), which every pi of the seed starts from;
 * pi_0 (sigma_train 0: honest traffic), shared by every adversary kind, and one pi per kind of
   ``train_kinds`` and sigma_train > 0, trained against that kind alone;
-* every pi driven at every test cell (``egos.evaluate.cells``: honest traffic, then each kind
+* every pi, and the seed's clone itself, driven at every test cell (``egos.evaluate.cells``: honest traffic, then each kind
   of ``test_kinds`` at each sigma_test > 0), on the same evaluation seeds for every pi and every
   training seed, so that any two policies compare drive by drive.
 
@@ -105,8 +105,9 @@ class SweepConfig:
 
 @dataclasses.dataclass(frozen=True)
 class PolicyPlan:
-    """One pi of the sweep: its training seed, the kind it trained against ("honest" for pi_0)
-    and sigma_train, and its run folder inside the sweep."""
+    """One pi of the sweep: its training seed, the kind it trained against ("honest" for pi_0;
+    "clone" for the seed's warm start, driven but not trained) and sigma_train, and its run
+    folder inside the sweep."""
     seed: int
     kind: str
     sigma_train: float
@@ -232,6 +233,8 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
         init = seed_warm_start(sweep, sweep_dir, seed, log)
         if init is not None:
             wall.setdefault(f"s{seed}-warm-start", round(time.time() - started, 1))
+            # the clone itself is driven in every cell too: what fine-tuning changed, per kind
+            trained.append((PolicyPlan(seed, "clone", 0.0), Path(init)))
         for pi in (p for p in plan if p.seed == seed):
             started = time.time()
             run_dir = sweep_dir / pi.folder

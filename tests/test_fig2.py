@@ -53,7 +53,8 @@ def sweep_outcomes(active_learns: bool = True, passive_learns: bool = True):
     def pi(kind, learns):
         return {("honest", 0.0): safe, ("active_evident", 0.3): tenth if kind == "active_evident" and learns else half,
                 ("passive_non_evident", 0.3): tenth if kind == "passive_non_evident" and learns else half}
-    return {("honest", 0.0): {("honest", 0.0): safe, ("active_evident", 0.3): half, ("passive_non_evident", 0.3): half},
+    return {("clone", 0.0): {("honest", 0.0): safe, ("active_evident", 0.3): tenth, ("passive_non_evident", 0.3): half},
+            ("honest", 0.0): {("honest", 0.0): safe, ("active_evident", 0.3): half, ("passive_non_evident", 0.3): half},
             ("active_evident", 0.3): pi("active_evident", active_learns),
             ("passive_non_evident", 0.3): pi("passive_non_evident", passive_learns)}
 
@@ -81,6 +82,9 @@ def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_re
     assert acceptance["collision_ratio"] == pytest.approx(0.2) and acceptance["holds"] is True
     assert acceptance["collision_difference"]["mean"] == pytest.approx(-0.4)
     assert acceptance["honest_success_difference"]["mean"] == 0.0
+    # the clone's row is shown and compared, but the gains are over pi_0
+    assert step1["table"]["collision_rate"]["clone"]["AE 0.3"]["mean"] == 0.1 and "clone" not in step1["gains"]
+    assert acceptance["clone"]["pi_0_minus_clone"]["mean"] == pytest.approx(0.4)
     text = (tmp_path / "out" / "tables.md").read_text()
     assert "**Verdict at s = 0.3: supported.**" in text and "* **holds**" in text
 

@@ -104,13 +104,16 @@ def test_each_seed_makes_its_warm_start_once_and_every_kind_shares_its_pi_0(tmp_
     sweep = seeded_sweep(tmp_path)
     sweep_dir = run_sweep(sweep, tmp_path, log=messages.append)
     policies = json.loads((sweep_dir / "policies.json").read_text())
-    # per seed: pi_0, and one pi per kind at sigma 0.3
+    # per seed: its clone (driven, not trained), pi_0, and one pi per kind at sigma 0.3
     assert [(p["seed"], p["train_kind"], p["sigma_train"]) for p in policies] == [
         (s, k, sigma) for s in (3, 4) for k, sigma in
-        (("honest", 0.0), ("active_evident", 0.3), ("passive_non_evident", 0.3))]
+        (("clone", 0.0), ("honest", 0.0), ("active_evident", 0.3), ("passive_non_evident", 0.3))]
     records = read_records(sweep_dir / "records")
     assert sorted(records["policy"].unique()) == sorted(p["policy"] for p in policies)  # names tell seeds apart
     for entry in policies:
+        if entry["train_kind"] == "clone":
+            assert entry["checkpoint"] == f"s{entry['seed']}-warm-start/checkpoint"
+            continue
         config = read_meta(sweep_dir / entry["checkpoint"])["config"]
         assert config["seed"] == entry["seed"]
         assert config["env"]["sigma"] == entry["sigma_train"]
