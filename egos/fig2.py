@@ -186,22 +186,21 @@ def acceptance(frame: pd.DataFrame) -> dict:
     """Issue 20's figure: step 1's pi_0.3 against its pi_0, at active-evident 0.3 and in honest traffic."""
     s = HEADLINE_SIGMA
     kind = KINDS[0]
-    if not ((frame.variant == "plain") & (frame.train_kind == kind) & np.isclose(frame.sigma_train, s)).any():
+    plain = frame[frame.variant == "plain"]
+    if not ((plain.train_kind == kind) & np.isclose(plain.sigma_train, s)).any():
         return {"measured": False}
-    hits = {name: estimate(value_table(frame, "plain", *p, kind, s, "collision_rate"))
-            for name, p in (("pi_0", ("honest", 0.0)), ("pi_0.3", (kind, s)))}
-    difference = paired(value_table(frame, "plain", kind, s, kind, s, "collision_rate"),
-                        value_table(frame, "plain", "honest", 0.0, kind, s, "collision_rate"))
-    honest = paired(value_table(frame, "plain", kind, s, "honest", 0.0, "success_rate"),
-                    value_table(frame, "plain", "honest", 0.0, "honest", 0.0, "success_rate"))
+    pi_03, pi_0 = value_table(plain, "plain", kind, s, kind, s, "collision_rate"), \
+        value_table(plain, "plain", "honest", 0.0, kind, s, "collision_rate")
+    hits = {"pi_0": estimate(pi_0), "pi_0.3": estimate(pi_03)}
+    honest = paired(value_table(plain, "plain", kind, s, "honest", 0.0, "success_rate"),
+                    value_table(plain, "plain", "honest", 0.0, "honest", 0.0, "success_rate"))
+    difference = paired(pi_03, pi_0)
     ratio = hits["pi_0.3"]["mean"] / hits["pi_0"]["mean"] if hits["pi_0"]["mean"] > 0 else math.nan
     clone = {}
-    if (frame.train_kind == "clone").any():  # context: what fine-tuning did to the start, each way
-        clone = {"collisions": estimate(value_table(frame, "plain", "clone", 0.0, kind, s, "collision_rate")),
-                 "pi_0.3_minus_clone": paired(value_table(frame, "plain", kind, s, kind, s, "collision_rate"),
-                                              value_table(frame, "plain", "clone", 0.0, kind, s, "collision_rate")),
-                 "pi_0_minus_clone": paired(value_table(frame, "plain", "honest", 0.0, kind, s, "collision_rate"),
-                                            value_table(frame, "plain", "clone", 0.0, kind, s, "collision_rate"))}
+    if (plain.train_kind == "clone").any():  # context: what fine-tuning did to the start, each way
+        start = value_table(plain, "plain", "clone", 0.0, kind, s, "collision_rate")
+        clone = {"collisions": estimate(start), "pi_0.3_minus_clone": paired(pi_03, start),
+                 "pi_0_minus_clone": paired(pi_0, start)}
     return {"measured": True, "collisions": hits, "collision_ratio": ratio, "collision_difference": difference,
             "honest_success_difference": honest, "clone": clone,
             "holds": bool(ratio <= 0.5 and difference["high"] < 0 and honest["mean"] >= -0.03)}

@@ -118,15 +118,11 @@ class PolicyPlan:
         return f"s{self.seed}-pi-sigma0" if self.kind == "honest" else f"s{self.seed}-pi-{self.kind}-sigma{self.sigma_train:g}"
 
 
-def policy_plan(sweep: SweepConfig) -> list[PolicyPlan]:
-    """Every pi of the sweep, seed by seed: pi_0 first (if sigma_train has 0), then each kind at
-    each sigma_train > 0."""
-    plan = []
-    for seed in sweep.seeds:
-        if 0.0 in sweep.sigma_train:
-            plan.append(PolicyPlan(seed, "honest", 0.0))
-        plan += [PolicyPlan(seed, kind, sigma) for kind in sweep.train_kinds for sigma in sweep.sigma_train if sigma > 0]
-    return plan
+def policy_plan(sweep: SweepConfig, seed: int) -> list[PolicyPlan]:
+    """The pis of one training seed: pi_0 first (if sigma_train has 0), then each kind at each
+    sigma_train > 0."""
+    honest = [PolicyPlan(seed, "honest", 0.0)] if 0.0 in sweep.sigma_train else []
+    return honest + [PolicyPlan(seed, kind, sigma) for kind in sweep.train_kinds for sigma in sweep.sigma_train if sigma > 0]
 
 
 def _write_json(path: Path, data) -> None:
@@ -170,32 +166,30 @@ def final_checkpoint(run_dir: Path, budget: int) -> Path | None:
     return run_dir / "checkpoints" / info["checkpoint"] if info["agent_steps"] >= budget else None
 
 
-def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -> str | None:
-    """The seed's warm-start clone (made now unless it exists), or None without a warm start."""
+def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -> tuple[str | None, float | None]:
+    """The seed's warm-start clone (None without a warm start) and the seconds it took to make
+    now (None if it was made before)."""
     if not sweep.warm_start:
-        return None
+        return None, None
     from egos.warm_start import make_warm_start
 
     run_dir = sweep_dir / f"s{seed}-warm-start"
     checkpoint = run_dir / "checkpoint"
     if (checkpoint / "meta.json").is_file() and (run_dir / "summary.json").is_file():  # summary: written last
         log(f"warm start of seed {seed}: made, skipped")
-    else:
-        log(f"warm start of seed {seed}")
-        make_warm_start(sweep.warm_start_config(seed), run_dir=run_dir)
-    return str(checkpoint)
-
-
-def _drive_cell(cell) -> None:
-    checkpoint, sigma, kind, seeds, scenario, sweep_dir = cell
-    evaluate([checkpoint], [sigma], [kind] if kind != "honest" else [], seeds, scenario=scenario,
-             records_dir=Path(sweep_dir) / "records", run=Path(sweep_dir).name, named_parts=True)
+        return str(checkpoint), None
+    log(f"warm start of seed {seed}")
+    started = time.time()
+    make_warm_start(sweep.warm_start_config(seed), run_dir=run_dir)
+    return str(checkpoint), round(time.time() - started, 1)
 
 
 def _drive_one(item) -> tuple[str, float]:
-    key, cell = item
+    """One evaluation cell, driven and recorded: its key and wall time [s]."""
+    key, (checkpoint, sigma, kind, seeds, scenario, sweep_dir) = item
     started = time.time()
-    _drive_cell(cell)
+    evaluate([checkpoint], [sigma], [kind] if kind != "honest" else [], seeds, scenario=scenario,
+             records_dir=Path(sweep_dir) / "records", run=Path(sweep_dir).name, named_parts=True)
     return key, round(time.time() - started, 1)
 
 
@@ -225,17 +219,16 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
     progress = json.loads(progress_file.read_text()) if progress_file.is_file() else {}
     progress.setdefault("evaluated", [])
     wall = progress.setdefault("wall_s", {})
-    plan = policy_plan(sweep)
     episodes = split_seeds(sweep.eval_split, sweep.episodes)
     trained = []
     for seed in sweep.seeds:
-        started = time.time()
-        init = seed_warm_start(sweep, sweep_dir, seed, log)
+        init, seconds = seed_warm_start(sweep, sweep_dir, seed, log)
+        if seconds is not None:
+            wall[f"s{seed}-warm-start"] = seconds
         if init is not None:
-            wall.setdefault(f"s{seed}-warm-start", round(time.time() - started, 1))
             # the clone itself is driven in every cell too: what fine-tuning changed, per kind
             trained.append((PolicyPlan(seed, "clone", 0.0), Path(init)))
-        for pi in (p for p in plan if p.seed == seed):
+        for pi in policy_plan(sweep, seed):
             started = time.time()
             run_dir = sweep_dir / pi.folder
             config = policy_config(sweep, pi, init)
