@@ -133,6 +133,16 @@ class CloningConfig:
         check_action_weights(self.action_weights, "action_weights")
 
 
+def check_labelled_states(learner: "LearnerConfig", section: str, *, init_given: bool) -> None:
+    """A :class:`ConfigError` unless the cloning loss (when on) has labelled states: a teacher, or
+    an init checkpoint with demonstrations. Checked by the config that knows where ``init`` comes
+    from (a league's ``ego_learner.init``, a sweep's per-seed warm start); the learner's build
+    checks again that the checkpoint holds demonstrations."""
+    _require(learner.cloning.weight == 0 or learner.cloning.teacher is not None or init_given,
+             f"{section}cloning.weight",
+             "needs labelled states: a cloning.teacher, or an init checkpoint with demonstrations")
+
+
 def check_action_weights(weights: tuple[float, ...] | None, field: str) -> None:
     _require(weights is None or (len(weights) == 3 and all(w > 0 for w in weights)), field,
              f"must be three positive weights (speed up, keep, slow down) or null, got {weights}")
@@ -155,8 +165,6 @@ class LearnerConfig:
         if self.algorithm == "dqn":
             _require(self.init is None, "init", "starts PPO's actor-critic from a checkpoint; DQN has none")
             _require(self.cloning.weight == 0, "cloning.weight", "is an auxiliary loss of PPO; DQN has none")
-        _require(self.cloning.weight == 0 or self.cloning.teacher is not None or self.init is not None,
-                 "cloning.weight", "needs labelled states: a cloning.teacher, or an init checkpoint with demonstrations")
 
     @property
     def gamma(self) -> float:
@@ -242,8 +250,8 @@ def make_learner(config: LearnerConfig, env, *, seed: int, layout: dict, runtime
         demonstrations = load_demonstrations(config.init)
     if config.cloning.weight > 0:
         if demonstrations is None and teacher is None:
-            raise ConfigError(f"cloning.weight: no labelled states: {config.init} holds no demonstrations "
-                              "and cloning.teacher is not set")
+            where = "there is no init checkpoint" if config.init is None else f"{config.init} holds no demonstrations"
+            raise ConfigError(f"cloning.weight: no labelled states: {where} and cloning.teacher is not set")
         model.cloning = CloningLoss(config.cloning, demonstrations, teacher=teacher, seed=seed)
     return model
 

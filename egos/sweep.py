@@ -35,6 +35,7 @@ from arena.records import read_records
 from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
+from egos.learner import check_labelled_states
 from egos.policies import record_name
 from egos.tables import write_tables
 from egos.train import TrainConfig, train
@@ -82,6 +83,8 @@ class SweepConfig:
         _require(self.eval_workers >= 1, "eval_workers", f"must be at least 1, got {self.eval_workers}")
         _require(len(self.train_kinds) > 0 or set(self.sigma_train) == {0.0}, "train_kinds",
                  "needs a kind for the sigma_train values above 0")
+        check_labelled_states(self.train.learner, "train.learner.",
+                              init_given=bool(self.warm_start) or self.train.learner.init is not None)
         if self.warm_start:
             _require(self.train.learner.init is None, "train.learner.init",
                      f"must be null with a warm_start (each seed starts from its own clone), got {self.train.learner.init!r}")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from arena.config import EnvConfig, ObservationConfig, _require, load_config_file
 from arena.splits import EVALUATION_SPLITS
-from egos.learner import LearnerConfig, PPOConfig, RuntimeConfig, refuse_unsupported
+from egos.learner import LearnerConfig, PPOConfig, RuntimeConfig, check_labelled_states, refuse_unsupported
 from league.matchmaking import MATCHMAKING
 
 # The CAM-trusting ego is a fixed member, and it needs these fields; every league ego gets them.
@@ -104,6 +104,8 @@ class LeagueConfig:
         for role in ("ego", "attacker"):
             refuse_unsupported(f"{role}_learner", getattr(self, f"{role}_learner"),
                                {"algorithm": "its phases train with PPO"}, "the league")
+            learner = getattr(self, f"{role}_learner")
+            check_labelled_states(learner, f"{role}_learner.", init_given=learner.init is not None)
         refuse_unsupported("attacker_learner.cloning", self.attacker_learner.cloning,
                            {"teacher": "the teachers are ego policies; an attacker clones only the demonstrations "
                                        "of its init checkpoint"}, "the league")

@@ -148,6 +148,10 @@ def test_a_warm_start_that_is_missing_or_does_not_fit_the_training_env_is_refuse
         seeded_sweep(tmp_path, train={"env": {"observation": {"extra_fields": ["signals"]}}})
     with pytest.raises(ConfigError, match="train.learner.init: must be null with a warm_start"):
         seeded_sweep(tmp_path, train={"env": {"observation": OBSERVATION}, "learner": {"init": "zoo/teacher_d_clone"}})
+    cloning = {"env": {"observation": OBSERVATION}, "learner": {"cloning": {"weight": 0.1}}}
+    assert seeded_sweep(tmp_path, train=cloning).train.learner.cloning.weight == 0.1  # the warm start's demonstrations
+    with pytest.raises(ConfigError, match="train.learner.cloning.weight: needs labelled states"):
+        seeded_sweep(tmp_path, warm_start="", train=cloning)
     (tmp_path / "broken.json").write_text('{"episodes": -1}')
     with pytest.raises(ConfigError, match=r"warm_start \(.*broken.json\): episodes"):
         seeded_sweep(tmp_path, warm_start=str(tmp_path / "broken.json"))

@@ -177,6 +177,10 @@ def test_train_config_rejects_unknown_keys_and_bad_values(tmp_path):
         load_config(None, {"runtime.workers": 2})
     with pytest.raises(arena.ConfigError, match="wall_budget_s: must be positive"):
         load_config(None, {"wall_budget_s": 0})
+    cloning_without_states = load_config(None, {"learner.cloning.weight": 0.1})
+    with pytest.raises(arena.ConfigError, match="cloning.weight: no labelled states: there is no init checkpoint"):
+        train(cloning_without_states, tmp_path / "run")
+    assert not list(tmp_path.rglob("*.safetensors"))
 
 
 def test_a_wall_budget_stops_learning_early_and_saves_where_it_stopped(tmp_path):
