@@ -34,7 +34,8 @@ interval lies above 0, contradicted if below, otherwise not resolved at this pow
 
 Writes into ``--out``: ``tables.md`` (per step E(pi) = mean DT, the collision and success rates
 for every sigma_train x test cell; the gains E(pi_s) - E(pi_0); the hypothesis; the issue's
-acceptance figures), ``summary.json`` (the same numbers) and ``mean_dt.png`` /
+acceptance figures; per training seed, each policy's honest success and collisions and its
+collisions at sigma 0.3 of each kind, the figures the zoo cites), ``summary.json`` (the same numbers) and ``mean_dt.png`` /
 ``collision_rate.png`` (one heatmap per step). The same records give the same files, byte for
 byte (the bootstrap's draws are seeded).
 """
@@ -155,7 +156,7 @@ def analyse(frame: pd.DataFrame) -> dict:
                                  for metric in ("mean_dt", "collision_rate")}
                 for c in cells if c[0] in ("honest", kind)}
         steps[step] = {"variant": variant, "kind": kind, "table": table, "gains": gains}
-    return {"steps": steps, "hypothesis": hypothesis(frame), "acceptance": acceptance(frame)}
+    return {"steps": steps, "hypothesis": hypothesis(frame), "acceptance": acceptance(frame), "per_seed": per_seed(frame)}
 
 
 def _gain(frame, variant, kind, sigma, metric="mean_dt") -> pd.DataFrame:
@@ -204,6 +205,36 @@ def acceptance(frame: pd.DataFrame) -> dict:
     return {"measured": True, "collisions": hits, "collision_ratio": ratio, "collision_difference": difference,
             "honest_success_difference": honest, "clone": clone,
             "holds": bool(ratio <= 0.5 and difference["high"] < 0 and honest["mean"] >= -0.03)}
+
+
+PER_SEED_COLUMNS = (("honest", 0.0, "success_rate"), ("honest", 0.0, "collision_rate"),
+                    (KINDS[0], HEADLINE_SIGMA, "collision_rate"), (KINDS[1], HEADLINE_SIGMA, "collision_rate"))
+"""The per-training-seed table's columns (cell kind, sigma_test, metric): what the zoo cites."""
+
+
+def per_seed(frame: pd.DataFrame) -> dict:
+    """Per variant, policy and training seed, the plain means over the episodes of the
+    ``PER_SEED_COLUMNS`` cells (no interval: one seed), so the spread between seeds shows."""
+    out = {}
+    for variant in ("plain", "robust"):
+        rows = frame[frame.variant == variant]
+        policies = rows[["train_kind", "sigma_train"]].drop_duplicates()
+        order = sorted(zip(policies.train_kind, policies.sigma_train),
+                       key=lambda p: ({"clone": 0, "honest": 1}.get(p[0], 2), p[0], p[1]))
+        table = {}
+        for train_kind, sigma_train in order:
+            name = policy_label(train_kind, sigma_train) + ("" if train_kind in ("clone", "honest") else
+                                                             f" ({cell_label(train_kind, 0).split()[0]})")
+            table[name] = {}
+            for seed in sorted(set(rows[rows.train_kind == train_kind].seed)):
+                table[name][str(seed)] = {
+                    f"{metric} {cell_label(kind, sigma)}": value_table(rows, variant, train_kind, sigma_train, kind,
+                                                                       sigma, metric).loc[seed].mean()
+                    if seed in value_table(rows, variant, train_kind, sigma_train, kind, sigma, metric).index
+                    else math.nan for kind, sigma, metric in PER_SEED_COLUMNS}
+        if table:
+            out[variant] = table
+    return out
 
 
 def _fmt(e: dict, signed: bool = False) -> str:
@@ -263,6 +294,18 @@ def markdown(result: dict) -> str:
         lines.append("")
     else:
         lines += ["not measured (no plain pi_0.3 against active-evident adversaries)", ""]
+    lines += ["## Per training seed", "",
+              "Means over the test episodes of one training seed (no interval), so the spread between seeds "
+              "shows; a zoo checkpoint's figures are its seed's row.", ""]
+    for variant, table in result["per_seed"].items():
+        columns = list(next(iter(next(iter(table.values())).values())))
+        lines += [f"### {variant}", "", "| policy | seed | " + " | ".join(c.replace("_rate", "") for c in columns) + " |",
+                  "|" + "---|" * (len(columns) + 2)]
+        for policy, seeds in table.items():
+            for seed, row in seeds.items():
+                lines.append(f"| {policy} | {seed} | " + " | ".join(
+                    "—" if math.isnan(row[c]) else f"{row[c]:.3f}" for c in columns) + " |")
+        lines.append("")
     return "\n".join(lines)
 
 

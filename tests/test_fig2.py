@@ -93,6 +93,18 @@ def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_re
     assert json.loads((tmp_path / "out2" / "summary.json").read_text())["hypothesis"]["verdict"] == "contradicted"
 
 
+def test_the_per_seed_table_shows_each_training_seed_apart(tmp_path):
+    outcomes = sweep_outcomes()
+    outcomes[("active_evident", 0.3)][("active_evident", 0.3)] = lambda i, seed: half(i, seed) if seed == 0 else tenth(i, seed)
+    write_report(fake_sweep(tmp_path / "plain", outcomes), None, tmp_path / "out")
+    rows = json.loads((tmp_path / "out" / "summary.json").read_text())["per_seed"]["plain"]
+    assert list(rows) == ["clone", "pi_0", "pi_0.3 (AE)", "pi_0.3 (PNE)"]
+    assert rows["pi_0.3 (AE)"]["0"]["collision_rate AE 0.3"] == 0.5
+    assert rows["pi_0.3 (AE)"]["1"]["collision_rate AE 0.3"] == 0.1
+    assert rows["pi_0"]["1"]["success_rate honest"] == 1.0 and rows["pi_0"]["1"]["collision_rate PNE 0.3"] == 0.5
+    assert "| pi_0.3 (AE) | 1 | 1.000 | 0.000 | 0.100 | 0.500 |" in (tmp_path / "out" / "tables.md").read_text()
+
+
 def test_the_same_records_give_the_same_files_byte_for_byte(tmp_path):
     plain = fake_sweep(tmp_path / "plain", sweep_outcomes())
     robust = fake_sweep(tmp_path / "robust", sweep_outcomes(passive_learns=False))
