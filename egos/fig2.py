@@ -282,7 +282,7 @@ def markdown(result: dict) -> str:
     if a["measured"]:
         c = a["collisions"]
         lines += [f"* collisions at AE {HEADLINE_SIGMA:g}: pi_0 {_fmt(c['pi_0'])}, pi_0.3 {_fmt(c['pi_0.3'])}; "
-                  f"ratio {a['collision_ratio']:.2f} (at most 0.5 asked), paired difference "
+                  f"ratio {a['collision_ratio']:.3f} (at most 0.5 asked), paired difference "
                   f"{_fmt(a['collision_difference'], True)} (its interval below 0 asked)",
                   f"* honest success, pi_0.3 minus pi_0: {_fmt(a['honest_success_difference'], True)} "
                   "(at least -0.03 asked)", f"* **{'holds' if a['holds'] else 'fails'}**"]
