@@ -33,9 +33,10 @@ active-evident adversaries at s, paired. Verdict at ``HEADLINE_SIGMA``: supporte
 interval lies above 0, contradicted if below, otherwise not resolved at this power.
 
 Writes into ``--out``: ``tables.md`` (per step E(pi) = mean DT, the collision and success rates
-for every sigma_train x test cell; the gains E(pi_s) - E(pi_0); the hypothesis; the issue's
-acceptance figures; per training seed, each policy's honest success and collisions and its
-collisions at sigma 0.3 of each kind, the figures the zoo cites), ``summary.json`` (the same numbers) and ``mean_dt.png`` /
+for every sigma_train x test cell; the gains E(pi_s) - E(pi_0), and over the clone every pi
+started from where it was driven; the hypothesis; the issue's acceptance figures; per training
+seed, each policy's honest success and collisions and its collisions at sigma 0.3 of each kind,
+the figures the zoo cites), ``summary.json`` (the same numbers) and ``mean_dt.png`` /
 ``collision_rate.png`` (one heatmap per step). The same records give the same files, byte for
 byte (the bootstrap's draws are seeded).
 """
@@ -148,14 +149,16 @@ def analyse(frame: pd.DataFrame) -> dict:
             continue  # no pi of this kind yet (a pilot, or a sweep part-way)
         table = {metric: {policy_label(*p): {cell_label(*c): estimate(value_table(frame, variant, *p, *c, metric))
                                              for c in cells} for p in policies} for metric in METRICS}
-        gains = {}
-        for p in (p for p in policies if p[0] == kind):
-            gains[policy_label(*p)] = {
+        def gains_over(base: str) -> dict:
+            return {policy_label(*p): {
                 cell_label(*c): {metric: paired(value_table(frame, variant, *p, *c, metric),
-                                                value_table(frame, variant, "honest", 0.0, *c, metric))
+                                                value_table(frame, variant, base, 0.0, *c, metric))
                                  for metric in ("mean_dt", "collision_rate")}
-                for c in cells if c[0] in ("honest", kind)}
-        steps[step] = {"variant": variant, "kind": kind, "table": table, "gains": gains}
+                for c in cells if c[0] in ("honest", kind)} for p in policies if p[0] == kind}
+
+        # over pi_0, the paper's measure; over the clone, what fine-tuning bought from the start
+        steps[step] = {"variant": variant, "kind": kind, "table": table, "gains": gains_over("honest"),
+                       "gains_over_clone": gains_over("clone") if (policies[0][0] == "clone") else {}}
     return {"steps": steps, "hypothesis": hypothesis(frame), "acceptance": acceptance(frame), "per_seed": per_seed(frame)}
 
 
@@ -261,11 +264,13 @@ def markdown(result: dict) -> str:
                 lines.append(f"| {policy} | {','.join(map(str, seeds)) or 0} | " +
                              " | ".join(_fmt(row[c]) for c in columns) + " |")
             lines.append("")
-        if data["gains"]:
-            lines += ["### Gain over pi_0, paired: E(pi) difference / collision-rate difference", ""]
-            columns = list(next(iter(data["gains"].values())))
+        for key, base in (("gains", "pi_0"), ("gains_over_clone", "the clone (the warm start)")):
+            if not data[key]:
+                continue
+            lines += [f"### Gain over {base}, paired: E(pi) difference / collision-rate difference", ""]
+            columns = list(next(iter(data[key].values())))
             lines += ["| policy | " + " | ".join(columns) + " |", "|" + "---|" * (len(columns) + 1)]
-            for policy, row in data["gains"].items():
+            for policy, row in data[key].items():
                 lines.append(f"| {policy} | " + " | ".join(
                     f"{_fmt(row[c]['mean_dt'], True)} / {_fmt(row[c]['collision_rate'], True)}" for c in columns) + " |")
             lines.append("")

@@ -85,6 +85,9 @@ def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_re
     # the clone's row is shown and compared, but the gains are over pi_0
     assert step1["table"]["collision_rate"]["clone"]["AE 0.3"]["mean"] == 0.1 and "clone" not in step1["gains"]
     assert acceptance["clone"]["pi_0_minus_clone"]["mean"] == pytest.approx(0.4)
+    # gains over the clone too: step 1's pi_0.3 resists AE as the clone does, step 2's learned PNE
+    assert step1["gains_over_clone"]["pi_0.3"]["AE 0.3"]["collision_rate"]["mean"] == pytest.approx(0.0)
+    assert summary["steps"]["2"]["gains_over_clone"]["pi_0.3"]["PNE 0.3"]["collision_rate"]["mean"] == pytest.approx(-0.4)
     text = (tmp_path / "out" / "tables.md").read_text()
     assert "**Verdict at s = 0.3: supported.**" in text and "* **holds**" in text
 
