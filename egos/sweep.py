@@ -5,7 +5,8 @@
 Seed by seed (``seeds``), so that a sweep stopped part-way leaves whole seeds behind, it makes:
 
 * the seed's warm start (``warm_start``: a warm-start config file, ``egos.warm_start``, made
-  with that seed inside the sweep), which every pi of the seed starts from;
+  with that seed inside the sweep), which every pi of the seed starts from (and, with
+  ``train.learner.cloning.weight`` > 0, whose stored demonstrations its cloning term draws from);
 * pi_0 (sigma_train 0: honest traffic), shared by every adversary kind, and one pi per kind of
   ``train_kinds`` and sigma_train > 0, trained against that kind alone;
 * every pi, and the seed's clone itself, driven at every test cell (``egos.evaluate.cells``: honest traffic, then each kind
