@@ -129,8 +129,11 @@ def step_policies(frame: pd.DataFrame, variant: str, kind: str) -> list[tuple[st
     return start + sorted((kind, float(s)) for s in policies[policies.train_kind == kind].sigma_train)
 
 
+KIND_LABELS = {"active_evident": "AE", "passive_non_evident": "PNE"}
+
+
 def cell_label(kind: str, sigma: float) -> str:
-    return "honest" if kind == "honest" else f"{'AE' if kind == 'active_evident' else 'PNE'} {sigma:g}"
+    return "honest" if kind == "honest" else f"{KIND_LABELS[kind]} {sigma:g}"
 
 
 def policy_label(train_kind: str, sigma: float) -> str:
@@ -226,15 +229,14 @@ def per_seed(frame: pd.DataFrame) -> dict:
                        key=lambda p: ({"clone": 0, "honest": 1}.get(p[0], 2), p[0], p[1]))
         table = {}
         for train_kind, sigma_train in order:
-            name = policy_label(train_kind, sigma_train) + ("" if train_kind in ("clone", "honest") else
-                                                             f" ({cell_label(train_kind, 0).split()[0]})")
-            table[name] = {}
-            for seed in sorted(set(rows[rows.train_kind == train_kind].seed)):
-                table[name][str(seed)] = {
-                    f"{metric} {cell_label(kind, sigma)}": value_table(rows, variant, train_kind, sigma_train, kind,
-                                                                       sigma, metric).loc[seed].mean()
-                    if seed in value_table(rows, variant, train_kind, sigma_train, kind, sigma, metric).index
-                    else math.nan for kind, sigma, metric in PER_SEED_COLUMNS}
+            name = policy_label(train_kind, sigma_train) + (f" ({KIND_LABELS[train_kind]})"
+                                                             if train_kind in KIND_LABELS else "")
+            means = {f"{metric} {cell_label(kind, sigma)}":
+                     value_table(rows, variant, train_kind, sigma_train, kind, sigma, metric).mean(axis=1)
+                     for kind, sigma, metric in PER_SEED_COLUMNS}  # per training seed
+            seeds = sorted(set(rows[rows.train_kind == train_kind].seed))
+            table[name] = {str(seed): {column: float(by_seed.get(seed, math.nan)) for column, by_seed in means.items()}
+                           for seed in seeds}
         if table:
             out[variant] = table
     return out

@@ -102,9 +102,8 @@ class LeagueConfig:
         _require(self.eval_split in EVALUATION_SPLITS, "eval_split",
                  f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
         for role in ("ego", "attacker"):
-            refuse_unsupported(f"{role}_learner", getattr(self, f"{role}_learner"),
-                               {"algorithm": "its phases train with PPO"}, "the league")
             learner = getattr(self, f"{role}_learner")
+            refuse_unsupported(f"{role}_learner", learner, {"algorithm": "its phases train with PPO"}, "the league")
             check_labelled_states(learner, f"{role}_learner.", init_given=learner.init is not None)
         refuse_unsupported("attacker_learner.cloning", self.attacker_learner.cloning,
                            {"teacher": "the teachers are ego policies; an attacker clones only the demonstrations "
