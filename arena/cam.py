@@ -135,9 +135,7 @@ class CamChannel:
             senders = [v for v, m in zip(ids, mask) if m]
             sender_slots, rows = slots[mask], state[mask]
         if len(senders):
-            true_cams = np.empty((len(senders), len(CAM_FIELDS)))
-            true_cams[:, TIME] = time_s
-            true_cams[:, 1:] = rows
+            true_cams = _stamped(time_s, rows)
             claimed = true_cams
             if self._hooks:
                 claimed = true_cams.copy()
@@ -248,8 +246,20 @@ class CamChannel:
         return out
 
 
-# The two per-step kernels of the channel: plain loops, compiled, because on ~20 vehicles
+# The per-step kernels of the channel: plain loops, compiled, because on ~20 vehicles
 # numpy's per-call overhead, not the arithmetic, is the cost.
+@njit(cache=True)
+def _stamped(time_s: float, rows: np.ndarray) -> np.ndarray:
+    """The CAMs (n, CAM_FIELDS) of state rows (n, 6) sent at ``time_s`` [s] (three numpy
+    operations cost 2-3 µs here, five times this call)."""
+    cams = np.empty((rows.shape[0], rows.shape[1] + 1))
+    for i in range(rows.shape[0]):
+        cams[i, TIME] = time_s
+        for k in range(rows.shape[1]):
+            cams[i, k + 1] = rows[i, k]
+    return cams
+
+
 @njit(cache=True)
 def _in_range(state: np.ndarray, receiver_rows: np.ndarray, cams: np.ndarray, range_sq: float) -> np.ndarray:
     """(R, S) True where CAM s was sent from within range of receiver r (the receivers' true

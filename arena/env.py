@@ -156,6 +156,10 @@ class IntersectionEnv(ParallelEnv):
         self.sim = SumoSimulation(self.scenario.net_file, [self.scenario.route_file],
                                   backend=config.backend, gui=config.gui)
         self.channel = CamChannel(config.channel, STEP_LENGTH_S, record=config.record_cams)
+        # read every 0.1 s step: looked up once (a frozen config cannot change under them)
+        near_miss = config.near_miss
+        self._near_miss_settings = (near_miss.ttc_horizon_s, near_miss.ttc_threshold_s, near_miss.gap_threshold_m)
+        self._reward_reads_closeness = config.reward.near_miss != 0.0 or config.reward.near_miss_event != 0.0
         self.np_random: np.random.Generator | None = None
         self.population: Population | None = None
         self._renderer = None
@@ -459,14 +463,19 @@ class IntersectionEnv(ParallelEnv):
             self._slots = np.array([self._slot_of[v] for v in ids], dtype=np.int64)
             self._lengths, self._widths = self._length_of_slot[self._slots], self._width_of_slot[self._slots]
             self._ego_rows = [(track, ids.index(agent)) for agent, track in self._tracks.items() if agent in ids]
+        else:  # the same ids: keep the tuple already held, so the channel's own checks compare it by identity
+            ids = self._ids
         state = self._states.read(ids, self._slots)
         self._ids, self._state = ids, state
-        self._paths.update(self._slots, state, STEP_LENGTH_S)
         collisions = sumo.simulation.getCollisions()
         if collisions:
             self._on_collisions(collisions, now)
         self.channel.step(self._step_index, now, ids, self._slots, state)
-        self._watch_egos(ids, state, now)
+        active_rows = self._watch_egos(ids, state, now)
+        if active_rows and len(ids) > 1:
+            self._update_closeness(active_rows, state)  # the paths first, in the same compiled call
+        else:
+            self._paths.update(self._slots, state, STEP_LENGTH_S)
         if self._attackers:
             self._watch_attackers(ids, state, now)
         if self._adversaries:
@@ -518,8 +527,9 @@ class IntersectionEnv(ParallelEnv):
         row = ids.index(vehicle_id)
         return float(state[row, 0]), float(state[row, 1])
 
-    def _watch_egos(self, ids, state: np.ndarray, now: float) -> None:
-        """Insertion, zone entry and exit, and closeness of every ego on the road this step."""
+    def _watch_egos(self, ids, state: np.ndarray, now: float) -> list[tuple[EgoTrack, int]]:
+        """Insertion, zone entry and exit of every ego on the road this step; returns the
+        (track, state row) of each still driving its test."""
         sumo = self.sim.sumo
         cx, cy = self.scenario.centre_xy
         active_rows = []
@@ -538,8 +548,7 @@ class IntersectionEnv(ParallelEnv):
                 track.outcome, track.finished_at_s = "crossed", now
                 continue
             active_rows.append((track, row))
-        if active_rows and len(ids) > 1:
-            self._update_closeness(active_rows, state)
+        return active_rows
 
     def _watch_attackers(self, ids, state: np.ndarray, now: float) -> None:
         """Insertion, zone entry and exit, and closest approach to an ego of every attacker."""
@@ -604,7 +613,8 @@ class IntersectionEnv(ParallelEnv):
         infos[agent] = attacker_final_info(track) if track.outcome is not None else {"role": "attacker"}
 
     def _update_closeness(self, active_rows, state: np.ndarray) -> None:
-        """Ground-truth minimum gap and TTC of each active ego against every other vehicle.
+        """This step's fronts into the path history, then the ground-truth minimum gap and TTC of
+        each active ego against every other vehicle.
 
         Exact pairs (see ``arena.geometry.closeness``) enter the per-vehicle minima that the
         near-miss score uses: a screened-out pair is farther than any near-miss gap threshold
@@ -617,12 +627,11 @@ class IntersectionEnv(ParallelEnv):
             self._closeness_rows = (np.array([row for _, row in key], dtype=np.int64),
                                     np.array([index for index, _ in key], dtype=np.int64))
         rows, egos = self._closeness_rows
-        near_miss = self.config.near_miss
+        horizon_s, ttc_threshold_s, gap_threshold_m = self._near_miss_settings
         largest = self._minima.add_step(self._paths, self._slots, state, self._lengths, self._widths, rows, egos,
-                                        near_miss.ttc_horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M, self._step_index,
-                                        near_miss.ttc_threshold_s, near_miss.gap_threshold_m)
-        reward_cfg = self.config.reward
-        if reward_cfg.near_miss != 0.0 or reward_cfg.near_miss_event != 0.0:  # only they read it
+                                        horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M, self._step_index,
+                                        ttc_threshold_s, gap_threshold_m, STEP_LENGTH_S)
+        if self._reward_reads_closeness:
             for (track, _), c in zip(active_rows, largest.tolist()):
                 if c > track.step_closeness:
                     track.step_closeness = c

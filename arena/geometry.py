@@ -48,6 +48,7 @@ PATH_SPACING_M = 0.25  # a path point is kept each time the front has moved this
 PATH_POINTS = 64       # ring buffer length: 16 m of path at the spacing above
 LANE_CHANGE_JUMP_M = 1.0  # a step that moves the front this much more than its speed allows
 ROUTE_SCREEN_S = 1.0  # pairs are screened by their fronts along the routes at this interval [s]
+CIRCLE_MARGIN_M = 1e-6  # enclosing circles this far apart [m] rule contact out, far above rounding
 
 
 @njit(cache=True)
@@ -106,17 +107,59 @@ def polygon_gap(a, b):
     """Distance [m] between convex polygons (n, 2); 0 where they overlap."""
     if polygons_overlap(a, b):
         return 0.0
-    best = np.inf
+    return vertex_edge_gap(a, b)
+
+
+@njit(cache=True)
+def vertex_edge_gap(a, b):
+    """The smallest distance [m] from a vertex of either polygon to an edge of the other: the
+    gap of two convex polygons known not to overlap.
+
+    It is the minimum of :func:`_point_segment` over every vertex-edge pair, bit for bit, found
+    in two passes: every pair's squared distance first (one division per edge, no square root),
+    then ``_point_segment`` only on the pairs within 1 nm of the smallest. The others are farther
+    than the minimum by far more than the two formulas' rounding (about 1e-15 m) and cannot be it.
+    """
     na, nb = len(a), len(b)
-    for c in range(na):
-        for k in range(nb):
-            m = (k + 1) % nb
-            best = min(best, _point_segment(a[c, 0], a[c, 1], b[k, 0], b[k, 1], b[m, 0], b[m, 1]))
-    for c in range(nb):
-        for k in range(na):
-            m = (k + 1) % na
-            best = min(best, _point_segment(b[c, 0], b[c, 1], a[k, 0], a[k, 1], a[m, 0], a[m, 1]))
+    squared = np.empty(2 * na * nb)
+    low = np.inf
+    for side in range(2):
+        p, q = (a, b) if side == 0 else (b, a)
+        npt, nq = len(p), len(q)
+        for k in range(nq):
+            m = (k + 1) % nq
+            ex, ey = q[m, 0] - q[k, 0], q[m, 1] - q[k, 1]
+            inverse = 1.0 / max(ex * ex + ey * ey, 1e-12)
+            for c in range(npt):
+                t = min(1.0, max(0.0, ((p[c, 0] - q[k, 0]) * ex + (p[c, 1] - q[k, 1]) * ey) * inverse))
+                dx, dy = p[c, 0] - q[k, 0] - t * ex, p[c, 1] - q[k, 1] - t * ey
+                d2 = dx * dx + dy * dy
+                squared[(side * nq + k) * npt + c] = d2
+                low = min(low, d2)
+    cut = (math.sqrt(low) + 1e-9) ** 2
+    best = np.inf
+    for side in range(2):
+        p, q = (a, b) if side == 0 else (b, a)
+        npt, nq = len(p), len(q)
+        for k in range(nq):
+            m = (k + 1) % nq
+            for c in range(npt):
+                if squared[(side * nq + k) * npt + c] <= cut:
+                    best = min(best, _point_segment(p[c, 0], p[c, 1], q[k, 0], q[k, 1], q[m, 0], q[m, 1]))
     return best
+
+
+@njit(cache=True)
+def _circles_apart(fxi, fyi, bxi, byi, half_diagonal_i, fxj, fyj, bxj, byj, half_diagonal_j):
+    """How far apart [m] two footprints' enclosing circles are (negative where they meet).
+
+    A footprint built from front f and back b (:func:`footprint`) lies within
+    ``hypot(|f - b| / 2, width / 2)`` of the midpoint of f and b, and |f - b| is at most the
+    length (b is ``length`` behind f along a path), so ``half_diagonal = hypot(length, width) / 2``
+    bounds it: where this is above 0 (with a margin far above rounding), the two cannot overlap.
+    """
+    return (math.hypot(0.5 * (fxi + bxi - fxj - bxj), 0.5 * (fyi + byi - fyj - byj))
+            - half_diagonal_i - half_diagonal_j)
 
 
 @njit(cache=True)
@@ -234,11 +277,13 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
     exact = np.zeros((e_count, n), dtype=np.bool_)
     vx, vy = np.empty(n), np.empty(n)
     radius = np.empty(n)
+    half_diagonal = np.empty(n)
     bx, by = np.full(n, np.nan), np.full(n, np.nan)
     for j in range(n):
         rad = math.radians(angle_deg[j])
         vx[j], vy[j] = math.sin(rad) * speed[j], math.cos(rad) * speed[j]
         radius[j] = length[j] + 0.5 * width[j]
+        half_diagonal[j] = math.hypot(0.5 * length[j], 0.5 * width[j])
     pa, pb = np.empty((N_VERTICES, 2)), np.empty((N_VERTICES, 2))
     steps = int(round(horizon_s / resolution_s))
     # each vehicle's route polyline (nearest lane variant) and arc position, found when needed
@@ -299,7 +344,11 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
                     bx[v], by[v] = back_point(slots[v], x[v], y[v], angle_deg[v], length[v], points, count, head)
             footprint(x[i], y[i], bx[i], by[i], width[i], 0.0, 0.0, pa)
             footprint(x[j], y[j], bx[j], by[j], width[j], 0.0, 0.0, pb)
-            g = polygon_gap(pa, pb)
+            if _circles_apart(x[i], y[i], bx[i], by[i], half_diagonal[i],
+                              x[j], y[j], bx[j], by[j], half_diagonal[j]) > CIRCLE_MARGIN_M:
+                g = vertex_edge_gap(pa, pb)  # cannot overlap: the separating-axis test is skipped
+            else:
+                g = polygon_gap(pa, pb)
             gap[e, j] = g
             if g <= 0.0:
                 ttc[e, j] = 0.0
@@ -326,6 +375,13 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
                         continue
                     rxi, ryi = _point_at(route_pts, route_arc, a_i, b_i, arc0[i] + speed[i] * t - length[i])
                     rxj, ryj = _point_at(route_pts, route_arc, a_j, b_j, arc0[j] + speed[j] * t - length[j])
+                    apart = _circles_apart(fxi, fyi, rxi, ryi, half_diagonal[i], fxj, fyj, rxj, ryj, half_diagonal[j])
+                    if apart > CIRCLE_MARGIN_M:  # the enclosing circles are apart: no contact now
+                        # each midpoint moves at most speed * dt along its route per step, like the fronts
+                        if closing <= 0.0:
+                            break
+                        k += 1 + max(0, int((apart - CIRCLE_MARGIN_M) / closing))
+                        continue
                     footprint(fxi, fyi, rxi, ryi, width[i], 0.0, 0.0, pa)
                     footprint(fxj, fyj, rxj, ryj, width[j], 0.0, 0.0, pb)
                 else:
@@ -395,17 +451,19 @@ class PairMinima:
 
     def add_step(self, paths: PathHistory, slots: np.ndarray, state: np.ndarray, length: np.ndarray,
                  width: np.ndarray, rows: np.ndarray, egos: np.ndarray, horizon_s: float, resolution_s: float,
-                 exact_below_m: float, step_index: int, ttc_threshold_s: float, gap_threshold_m: float) -> np.ndarray:
-        """One step of the env's closeness work in one compiled call: :func:`closeness` of the
-        vehicles ``rows`` (ego indices ``egos``) on ``state`` (n, >=4: x, y, speed, angle), its
-        exact pairs into the minima, and each row's largest closeness c
+                 exact_below_m: float, step_index: int, ttc_threshold_s: float, gap_threshold_m: float,
+                 step_s: float) -> np.ndarray:
+        """One step of the env's closeness work in one compiled call: the step's fronts into
+        ``paths`` (:meth:`PathHistory.update`, ``step_s`` [s] being the step that moved them), then
+        :func:`closeness` of the vehicles ``rows`` (ego indices ``egos``) on ``state`` (n, >=4: x,
+        y, speed, angle), its exact pairs into the minima, and each row's largest closeness c
         (``arena.scoring.closeness``) over its exact pairs this step (0 with none), shape (E,).
         Each numpy or numba call costs 1-3 µs here whatever its size, as much as the kernels'
         own work on this env's 10-20 vehicles, so the step makes one."""
         return _closeness_step(state, length, width, slots, paths.points, paths.count, paths.head, rows, egos,
                                horizon_s, resolution_s, exact_below_m, paths.route_pts, paths.route_arc,
                                paths.poly_start, paths.poly_end, paths.slot_first, paths.slot_count, step_index,
-                               self.minima, self.first_seen, self.min_gap, ttc_threshold_s, gap_threshold_m)
+                               self.minima, self.first_seen, self.min_gap, ttc_threshold_s, gap_threshold_m, step_s)
 
     def of(self, ego: int) -> list[tuple[int, float, float]]:
         """(slot, min TTC [s], min gap [m]) of each vehicle that was an exact pair of ``ego``."""
@@ -438,7 +496,8 @@ def _accumulate_minima(egos, slots, gap, ttc, exact, step_index, minima, first_s
 @njit(cache=True)
 def _closeness_step(state, length, width, slots, points, count, head, rows, egos, horizon_s, resolution_s,
                     exact_below_m, route_pts, route_arc, poly_start, poly_end, slot_first, slot_count, step_index,
-                    minima, first_seen, min_gap, ttc_threshold_s, gap_threshold_m):
+                    minima, first_seen, min_gap, ttc_threshold_s, gap_threshold_m, step_s):
+    update_paths(slots, state[:, 0], state[:, 1], state[:, 2], step_s, points, count, head)
     gap, ttc, exact = closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], length, width, slots, points,
                                 count, head, rows, horizon_s, resolution_s, exact_below_m, route_pts, route_arc,
                                 poly_start, poly_end, slot_first, slot_count)
