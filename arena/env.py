@@ -80,6 +80,15 @@ class EgoTrack:
         return self.inserted_at_s is not None and self.outcome is None
 
 
+def _all_finished(tracks) -> bool:
+    """Whether every track (all inserted) has an outcome; a plain loop, run every 0.1 s step (a
+    generator expression costs ten times as much)."""
+    for track in tracks:
+        if track.outcome is None:
+            return False
+    return True
+
+
 class IntersectionEnv(ParallelEnv):
     """See the module docstring. Build it with :func:`arena.parallel_env`."""
 
@@ -156,9 +165,7 @@ class IntersectionEnv(ParallelEnv):
         self.sim = SumoSimulation(self.scenario.net_file, [self.scenario.route_file],
                                   backend=config.backend, gui=config.gui)
         self.channel = CamChannel(config.channel, STEP_LENGTH_S, record=config.record_cams)
-        # read every 0.1 s step: looked up once (a frozen config cannot change under them)
-        near_miss = config.near_miss
-        self._near_miss_settings = (near_miss.ttc_horizon_s, near_miss.ttc_threshold_s, near_miss.gap_threshold_m)
+        # looked up once, not every 0.1 s step (a frozen config cannot change under it)
         self._reward_reads_closeness = config.reward.near_miss != 0.0 or config.reward.near_miss_event != 0.0
         self.np_random: np.random.Generator | None = None
         self.population: Population | None = None
@@ -208,8 +215,9 @@ class IntersectionEnv(ParallelEnv):
         self._length_of_slot, self._width_of_slot = self._add_vehicles(population)
         geometry = self.geometry
         self._states = VehicleStates(self.sim.sumo, len(population.vehicles))
-        self._paths = PathHistory(len(population.vehicles),
-                                  [geometry.route_paths(*movement_edges(v.route_id)) for v in population.vehicles])
+        movements = [movement_edges(v.route_id) for v in population.vehicles]
+        self._paths = PathHistory(len(population.vehicles), [geometry.route_paths(*m) for m in movements],
+                                  [geometry.route_arcs(*m) for m in movements])
         self.channel.reset(rng, [v.vehicle_id for v in population.vehicles])
         for vehicle_id, behaviour in self._adversaries.items():
             self._install_attack(vehicle_id, behaviour.attack)
@@ -242,7 +250,11 @@ class IntersectionEnv(ParallelEnv):
             self.channel.add_receiver(agent)
         self._tracks = {v.vehicle_id: EgoTrack(v.vehicle_id, v.route_id, index=k)
                         for k, v in enumerate(population.egos)}
-        self._minima = PairMinima(len(self._tracks), len(population.vehicles))
+        near_miss = self.config.near_miss
+        self._minima = PairMinima(len(self._tracks), len(population.vehicles), horizon_s=near_miss.ttc_horizon_s,
+                                  resolution_s=STEP_LENGTH_S, exact_below_m=GAP_EXACT_BELOW_M,
+                                  ttc_threshold_s=near_miss.ttc_threshold_s,
+                                  gap_threshold_m=near_miss.gap_threshold_m, step_s=STEP_LENGTH_S)
         self._closeness_key = None  # the (ego index, state row) pairs that _closeness_rows holds
         self._attackers = {v.vehicle_id: AttackerTrack(v.vehicle_id, v.route_id, v.attack)
                            for v in population.attackers}
@@ -293,10 +305,10 @@ class IntersectionEnv(ParallelEnv):
             sumo.vehicle.setSpeed(agent, target)
         for track in self._tracks.values():
             track.step_closeness = 0.0
-        acting = [self._track(a) for a in self.agents]
+        acting = [self._track(a) for a in self.agents]  # all on the road: reset waited for every agent
         for _ in range(self.steps_per_action):
             self._advance()
-            if not any(t.active for t in acting):
+            if _all_finished(acting):
                 break
         truncate = self._step_index - self._start_step >= self.max_episode_steps
         now = self._now()
@@ -627,10 +639,8 @@ class IntersectionEnv(ParallelEnv):
             self._closeness_rows = (np.array([row for _, row in key], dtype=np.int64),
                                     np.array([index for index, _ in key], dtype=np.int64))
         rows, egos = self._closeness_rows
-        horizon_s, ttc_threshold_s, gap_threshold_m = self._near_miss_settings
         largest = self._minima.add_step(self._paths, self._slots, state, self._lengths, self._widths, rows, egos,
-                                        horizon_s, STEP_LENGTH_S, GAP_EXACT_BELOW_M, self._step_index,
-                                        ttc_threshold_s, gap_threshold_m, STEP_LENGTH_S)
+                                        self._step_index)
         if self._reward_reads_closeness:
             for (track, _), c in zip(active_rows, largest.tolist()):
                 if c > track.step_closeness:

@@ -38,6 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
+from arena.junction import polyline_arcs
 from arena.scoring import closeness_value
 
 # SUMO's passenger shape: (fraction along front->back, fraction of width to the side).
@@ -402,9 +403,12 @@ class PathHistory:
         n_slots: vehicles of the episode.
         routes: per slot, a tuple of candidate polylines (one per lane variant of its movement);
             None (or an empty tuple for a slot) extrapolates that vehicle straight ahead.
+        arcs: per slot, each polyline's :func:`~arena.junction.polyline_arcs`, when the caller
+            has them already (``NetGeometry.route_arcs``); computed here otherwise.
     """
 
-    def __init__(self, n_slots: int, routes: list[tuple[np.ndarray, ...]] | None = None) -> None:
+    def __init__(self, n_slots: int, routes: list[tuple[np.ndarray, ...]] | None = None,
+                 arcs: list[tuple[np.ndarray, ...]] | None = None) -> None:
         self.points = np.zeros((n_slots, PATH_POINTS, 2))
         self.count = np.zeros(n_slots, dtype=np.int64)
         self.head = np.zeros(n_slots, dtype=np.int64)
@@ -416,7 +420,8 @@ class PathHistory:
         self.poly_end = np.cumsum(sizes).astype(np.int64)
         self.poly_start = (self.poly_end - sizes).astype(np.int64)
         self.route_pts = np.concatenate(polylines) if polylines else np.zeros((1, 2))
-        arcs = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))]) for p in polylines]
+        arcs = ([a for variants in arcs for a in variants] if arcs is not None
+                else [polyline_arcs(p) for p in polylines])
         self.route_arc = np.concatenate(arcs) if arcs else np.zeros(1)
 
     def update(self, slots: np.ndarray, state: np.ndarray, step_s: float) -> None:
@@ -442,28 +447,33 @@ class PairMinima:
 
     Args:
         n_egos: egos of the episode (rows); n_slots: vehicles of the episode (columns).
+        horizon_s, resolution_s, exact_below_m: :func:`closeness`'s TTC horizon and step [s] and
+            exact-gap distance [m].
+        ttc_threshold_s, gap_threshold_m: the near-miss thresholds of ``arena.scoring.closeness``.
+        step_s: the simulation step [s] (for :meth:`PathHistory.update`).
     """
 
-    def __init__(self, n_egos: int, n_slots: int) -> None:
+    def __init__(self, n_egos: int, n_slots: int, *, horizon_s: float, resolution_s: float, exact_below_m: float,
+                 ttc_threshold_s: float, gap_threshold_m: float, step_s: float) -> None:
         self.minima = np.full((n_egos, n_slots, 2), np.inf)  # [..., 0] min TTC, [..., 1] min gap
         self.first_seen = np.full((n_egos, n_slots, 2), -1, dtype=np.int64)  # step and row of first exact pair
         self.min_gap = np.full(n_egos, np.inf)  # exact below the exact-gap distance, a lower bound above
+        # one array, not six numbers: each argument of a compiled call costs about 0.2 µs to pass
+        self._settings = np.array([horizon_s, resolution_s, exact_below_m, ttc_threshold_s, gap_threshold_m, step_s])
 
     def add_step(self, paths: PathHistory, slots: np.ndarray, state: np.ndarray, length: np.ndarray,
-                 width: np.ndarray, rows: np.ndarray, egos: np.ndarray, horizon_s: float, resolution_s: float,
-                 exact_below_m: float, step_index: int, ttc_threshold_s: float, gap_threshold_m: float,
-                 step_s: float) -> np.ndarray:
+                 width: np.ndarray, rows: np.ndarray, egos: np.ndarray, step_index: int) -> np.ndarray:
         """One step of the env's closeness work in one compiled call: the step's fronts into
-        ``paths`` (:meth:`PathHistory.update`, ``step_s`` [s] being the step that moved them), then
-        :func:`closeness` of the vehicles ``rows`` (ego indices ``egos``) on ``state`` (n, >=4: x,
-        y, speed, angle), its exact pairs into the minima, and each row's largest closeness c
-        (``arena.scoring.closeness``) over its exact pairs this step (0 with none), shape (E,).
-        Each numpy or numba call costs 1-3 µs here whatever its size, as much as the kernels'
-        own work on this env's 10-20 vehicles, so the step makes one."""
+        ``paths`` (:meth:`PathHistory.update`), then :func:`closeness` of the vehicles ``rows``
+        (ego indices ``egos``) on ``state`` (n, >=4: x, y, speed, angle), its exact pairs into
+        the minima, and each row's largest closeness c (``arena.scoring.closeness``) over its
+        exact pairs this step (0 with none), shape (E,). Each numpy or numba call costs 1-3 µs
+        here whatever its size, as much as the kernels' own work on this env's 10-20 vehicles,
+        so the step makes one."""
         return _closeness_step(state, length, width, slots, paths.points, paths.count, paths.head, rows, egos,
-                               horizon_s, resolution_s, exact_below_m, paths.route_pts, paths.route_arc,
-                               paths.poly_start, paths.poly_end, paths.slot_first, paths.slot_count, step_index,
-                               self.minima, self.first_seen, self.min_gap, ttc_threshold_s, gap_threshold_m, step_s)
+                               paths.route_pts, paths.route_arc, paths.poly_start, paths.poly_end, paths.slot_first,
+                               paths.slot_count, step_index, self.minima, self.first_seen, self.min_gap,
+                               self._settings)
 
     def of(self, ego: int) -> list[tuple[int, float, float]]:
         """(slot, min TTC [s], min gap [m]) of each vehicle that was an exact pair of ``ego``."""
@@ -494,9 +504,10 @@ def _accumulate_minima(egos, slots, gap, ttc, exact, step_index, minima, first_s
 
 
 @njit(cache=True)
-def _closeness_step(state, length, width, slots, points, count, head, rows, egos, horizon_s, resolution_s,
-                    exact_below_m, route_pts, route_arc, poly_start, poly_end, slot_first, slot_count, step_index,
-                    minima, first_seen, min_gap, ttc_threshold_s, gap_threshold_m, step_s):
+def _closeness_step(state, length, width, slots, points, count, head, rows, egos, route_pts, route_arc, poly_start,
+                    poly_end, slot_first, slot_count, step_index, minima, first_seen, min_gap, settings):
+    horizon_s, resolution_s, exact_below_m = settings[0], settings[1], settings[2]
+    ttc_threshold_s, gap_threshold_m, step_s = settings[3], settings[4], settings[5]
     update_paths(slots, state[:, 0], state[:, 1], state[:, 2], step_s, points, count, head)
     gap, ttc, exact = closeness(state[:, 0], state[:, 1], state[:, 2], state[:, 3], length, width, slots, points,
                                 count, head, rows, horizon_s, resolution_s, exact_below_m, route_pts, route_arc,

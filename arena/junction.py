@@ -172,6 +172,12 @@ class NetGeometry:
         return tuple(paths)
 
     @functools.lru_cache(maxsize=None)
+    def route_arcs(self, in_edge: str, out_edge: str) -> tuple[np.ndarray, ...]:
+        """The arc length [m] at each vertex of each :meth:`route_paths` polyline (read once,
+        not at every episode's start)."""
+        return tuple(polyline_arcs(p) for p in self.route_paths(in_edge, out_edge))
+
+    @functools.lru_cache(maxsize=None)
     def conflict_point(self, movement_a: tuple[str, str], movement_b: tuple[str, str],
                        near_m: float = 0.0) -> tuple[float, float] | None:
         """Where two movements (in edge, out edge) first meet along ``movement_a``'s path, or None.
@@ -217,6 +223,11 @@ def off_road(segments: np.ndarray, x: float, y: float) -> float:
         if d < best:
             best = d
     return max(0.0, best)
+
+
+def polyline_arcs(polyline: np.ndarray) -> np.ndarray:
+    """Arc length [m] from the first vertex of a polyline (k, 2) to each of its vertices."""
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(polyline, axis=0).T))])
 
 
 @functools.lru_cache(maxsize=None)

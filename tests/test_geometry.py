@@ -62,8 +62,10 @@ def test_the_env_step_kernel_is_closeness_then_minima_then_scoring():
     slots = np.arange(n)
     rows, egos = np.array([0, 3]), np.array([1, 0])
     paths_a, paths_b = PathHistory(n), PathHistory(n)
-    one, other = PairMinima(2, n), PairMinima(2, n)
     thresholds = NearMissConfig()
+    settings = dict(horizon_s=3.0, resolution_s=0.1, exact_below_m=12.0, ttc_threshold_s=thresholds.ttc_threshold_s,
+                    gap_threshold_m=thresholds.gap_threshold_m, step_s=0.1)
+    one, other = PairMinima(2, n, **settings), PairMinima(2, n, **settings)
     state = np.column_stack([rng.uniform(-12, 12, n), rng.uniform(-12, 12, n), rng.uniform(0, 12, n),
                              rng.uniform(0, 360, n)])
     seen_exact, closest = 0, 0.0
@@ -73,8 +75,7 @@ def test_the_env_step_kernel_is_closeness_then_minima_then_scoring():
         paths_a.update(slots, state, 0.1)  # add_step records paths_b's fronts itself
         gap, ttc, exact = paths_a.closeness(slots, state, lengths, widths, rows, 3.0, 0.1, 12.0)
         _accumulate_minima(egos, slots, gap, ttc, exact, step, one.minima, one.first_seen, one.min_gap)
-        largest = other.add_step(paths_b, slots, state, lengths, widths, rows, egos, 3.0, 0.1, 12.0, step,
-                                 thresholds.ttc_threshold_s, thresholds.gap_threshold_m, 0.1)
+        largest = other.add_step(paths_b, slots, state, lengths, widths, rows, egos, step)
         assert np.array_equal(paths_a.points, paths_b.points) and np.array_equal(paths_a.head, paths_b.head)
         expected = [max([closeness(float(ttc[e, o]), float(gap[e, o]), thresholds) for o in np.flatnonzero(exact[e])],
                         default=0.0) for e in range(len(rows))]
