@@ -270,7 +270,10 @@ def closeness(x, y, speed, angle_deg, length, width, slots, points, count, head,
         the footprint however the vehicle bends; back positions are found only for exact pairs.
         TTC moves each vehicle along its own route (the lanes it will drive, as SUMO's SSM device
         does) at its current speed, so a car in a turn follows its curve rather than its tangent;
-        pairs are screened by the distance between their fronts along the routes every 0.5 s.
+        pairs are screened by the distance between their fronts along the routes every
+        ROUTE_SCREEN_S (1 s). In the TTC search a step is skipped, without the polygon test,
+        where the fronts are out of reach or the footprints' enclosing circles are apart, and so
+        are the steps after it that the gap cannot close at the two speeds.
     """
     n, e_count = len(x), len(rows)
     gap = np.full((e_count, n), np.inf)
