@@ -116,36 +116,27 @@ def vertex_edge_gap(a, b):
     """The smallest distance [m] from a vertex of either polygon to an edge of the other: the
     gap of two convex polygons known not to overlap.
 
-    It is the minimum of :func:`_point_segment` over every vertex-edge pair, bit for bit, found
-    in two passes: every pair's squared distance first (one division per edge, no square root),
-    then ``_point_segment`` only on the pairs within 1 nm of the smallest. The others are farther
-    than the minimum by far more than the two formulas' rounding (about 1e-15 m) and cannot be it.
+    It is the minimum of :func:`_point_segment` over every vertex-edge pair, bit for bit, with
+    ``_point_segment`` (a square root) run only on the pairs whose squared distance (one division
+    per edge) is within 1 nm of the smallest seen so far. That bound only falls as the pairs go
+    by, so the pair of the minimum always passes it; a pair it stops is farther than the minimum
+    by far more than the two formulas' rounding (about 1e-15 m) and cannot be it.
     """
-    na, nb = len(a), len(b)
-    squared = np.empty(2 * na * nb)
-    low = np.inf
+    low, cut, best = np.inf, np.inf, np.inf
     for side in range(2):
         p, q = (a, b) if side == 0 else (b, a)
-        npt, nq = len(p), len(q)
-        for k in range(nq):
-            m = (k + 1) % nq
+        for k in range(len(q)):
+            m = (k + 1) % len(q)
             ex, ey = q[m, 0] - q[k, 0], q[m, 1] - q[k, 1]
             inverse = 1.0 / max(ex * ex + ey * ey, 1e-12)
-            for c in range(npt):
+            for c in range(len(p)):
                 t = min(1.0, max(0.0, ((p[c, 0] - q[k, 0]) * ex + (p[c, 1] - q[k, 1]) * ey) * inverse))
                 dx, dy = p[c, 0] - q[k, 0] - t * ex, p[c, 1] - q[k, 1] - t * ey
                 d2 = dx * dx + dy * dy
-                squared[(side * nq + k) * npt + c] = d2
-                low = min(low, d2)
-    cut = (math.sqrt(low) + 1e-9) ** 2
-    best = np.inf
-    for side in range(2):
-        p, q = (a, b) if side == 0 else (b, a)
-        npt, nq = len(p), len(q)
-        for k in range(nq):
-            m = (k + 1) % nq
-            for c in range(npt):
-                if squared[(side * nq + k) * npt + c] <= cut:
+                if d2 < low:
+                    low = d2
+                    cut = (math.sqrt(low) + 1e-9) ** 2
+                if d2 <= cut:
                     best = min(best, _point_segment(p[c, 0], p[c, 1], q[k, 0], q[k, 1], q[m, 0], q[m, 1]))
     return best
 
