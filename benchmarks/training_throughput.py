@@ -1,6 +1,6 @@
 """Training throughput of the shared-policy PPO ego, against the bare env in the same run.
 
-    python benchmarks/training_throughput.py [--steps 4096] [--rounds 4] [--cloning-epochs N] [--json]
+    python benchmarks/training_throughput.py [--steps 4096] [--rounds 4] [--cloning-epochs N] [--workers 2] [--json]
 
 Measures agent steps per second (one per ego per decision, 2 egos) of
 
@@ -13,7 +13,9 @@ Measures agent steps per second (one per ego per decision, 2 egos) of
    every rollout state), started from ``zoo/teacher_d_clone`` without the critic warm-up and
    without stored demonstrations (the zoo keeps none), on that config's env;
 
-each learner after a warm-up of two rollouts and updates. The env alone and its learner take
+each learner after a warm-up of two rollouts and updates, first driving in this process, then
+with its rollouts on ``--workers`` processes (``egos.workers``, as ``runtime.workers`` gives in
+``egos.train``; 0 skips those rows). The baseline stays the env alone in this one process. The env alone and its learner take
 turns on the same env, ``--rounds`` times ``--steps`` agent steps each, and each ratio is the
 learner's total rate over the env's: this host's speed drifts by up to 1.4 times within
 minutes, and single back-to-back measurements moved the ratio by as much (plain PPO 0.52 and
@@ -50,8 +52,8 @@ def env_only(env, steps: int) -> int:
     return done
 
 
-def plain_ppo(env):
-    return SharedPPO(env, n_steps=512, batch_size=256, n_epochs=5, seed=0)
+def plain_ppo(env, workers: int = 0):
+    return SharedPPO(env, n_steps=512, batch_size=256, n_epochs=5, seed=0, workers=workers)
 
 
 def sampler_call_us(env, calls: int = 3000) -> tuple[float, float]:
@@ -91,7 +93,7 @@ def interleaved(env, model, warm_up: int, steps: int, rounds: int) -> tuple[floa
         start = time.perf_counter()
         done = env_only(env, steps)
         turn_env = time.perf_counter() - start
-        model.collector._observations = None  # env_only left the env in an episode of its own
+        model.collector._observations = None  # env_only left the env in an episode of its own (workers have their own)
         start, before = time.perf_counter(), model.num_timesteps
         model.learn(total_timesteps=steps, reset_num_timesteps=False)
         turn_learn = time.perf_counter() - start
@@ -101,9 +103,10 @@ def interleaved(env, model, warm_up: int, steps: int, rounds: int) -> tuple[floa
     return env_steps / env_s, learn_steps / learn_s, ratios
 
 
-def ppo_with_cloning(steps: int, rounds: int, n_epochs: int | None = None) -> tuple[float, float, list[float]]:
+def ppo_with_cloning(steps: int, rounds: int, n_epochs: int | None = None,
+                     workers: int = 0) -> tuple[float, float, list[float]]:
     """(bare env, learner) agent steps/s and per-round ratios on configs/fine_tune.json's env;
-    ``n_epochs`` replaces the config's PPO epochs (None keeps them)."""
+    ``n_epochs`` replaces the config's PPO epochs (None keeps them); ``workers`` rollout processes."""
     from egos.learner import make_learner
     from egos.threads import torch_threads
     from egos.train import load_config, make_teacher
@@ -118,8 +121,11 @@ def ppo_with_cloning(steps: int, rounds: int, n_epochs: int | None = None) -> tu
         with torch_threads(1):
             env_only(env, 2_000)
             model = make_learner(config.learner, env, seed=0, layout=env.layout.describe(), runtime=config.runtime,
-                                 teacher=make_teacher(config.learner.cloning.teacher, env))
-            return interleaved(env, model, 2 * 2 * config.learner.ppo.n_steps, steps, rounds)
+                                 teacher=make_teacher(config.learner.cloning.teacher, env), workers=workers)
+            try:
+                return interleaved(env, model, 2 * 2 * config.learner.ppo.n_steps, steps, rounds)
+            finally:
+                model.close_workers()
     finally:
         env.close()
 
@@ -130,35 +136,48 @@ def main(argv=None) -> dict:
     parser.add_argument("--rounds", type=int, default=4, help="turns of the env alone and of each learner")
     parser.add_argument("--cloning-epochs", type=int, default=None,
                         help="PPO epochs of the cloning learner (default: configs/fine_tune.json's)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="rollout worker processes of the second row of each learner (0: skip those rows)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     from egos.threads import torch_threads
+
+    result = {}
+
+    def record(key: str, baseline: float, learning: float, ratios: list[float]) -> None:
+        result.update({f"{key}_agent_steps_per_s": learning, f"{key}_env_agent_steps_per_s": baseline,
+                       f"{key}_over_env": learning / baseline, f"{key}_over_env_each_round": ratios})
 
     env = arena.parallel_env(n_egos=2)
     try:
         with torch_threads(1):  # as egos.train drives (its updates take runtime.update_threads)
             env_only(env, 2_000)  # warm-up
-            baseline, learning, ratios = interleaved(env, plain_ppo(env), 512 * 2, args.steps, args.rounds)
+            record("ppo", *interleaved(env, plain_ppo(env), 512 * 2, args.steps, args.rounds))
+            if args.workers:
+                model = plain_ppo(env, args.workers)
+                try:
+                    record("ppo_workers", *interleaved(env, model, 512 * 2, args.steps, args.rounds))
+                finally:
+                    model.close_workers()
             sampler_us, sb3_us = sampler_call_us(env)
     finally:
         env.close()
-    cloning_env, cloning, cloning_ratios = ppo_with_cloning(args.steps, args.rounds, args.cloning_epochs)
-    result = {"env_agent_steps_per_s": baseline, "ppo_agent_steps_per_s": learning, "ppo_over_env": learning / baseline,
-              "ppo_over_env_each_round": ratios,
-              "fine_tune_env_agent_steps_per_s": cloning_env, "ppo_cloning_agent_steps_per_s": cloning,
-              "ppo_cloning_over_env": cloning / cloning_env, "ppo_cloning_over_env_each_round": cloning_ratios,
-              "sampler_call_us": sampler_us, "sb3_policy_call_us": sb3_us, "sampler_over_sb3": sampler_us / sb3_us}
+    record("ppo_cloning", *ppo_with_cloning(args.steps, args.rounds, args.cloning_epochs))
+    if args.workers:
+        record("ppo_cloning_workers", *ppo_with_cloning(args.steps, args.rounds, args.cloning_epochs, args.workers))
+    result.update({"workers": args.workers, "sampler_call_us": sampler_us, "sb3_policy_call_us": sb3_us,
+                   "sampler_over_sb3": sampler_us / sb3_us})
     if args.json:
         print(json.dumps(result))
     else:
-        def rounds_text(values):
-            return "(rounds " + " ".join(f"{v:.2f}" for v in values) + ")"
-        print(f"default env alone (random actions)       {baseline:8.0f} agent steps/s")
-        print(f"plain SharedPPO learning                 {learning:8.0f} agent steps/s   ratio {learning / baseline:.2f} "
-              + rounds_text(ratios))
-        print(f"fine-tune env alone (random actions)     {cloning_env:8.0f} agent steps/s")
-        print(f"PPO with the cloning loss learning       {cloning:8.0f} agent steps/s   ratio {cloning / cloning_env:.2f} "
-              + rounds_text(cloning_ratios))
+        rows = [("ppo", "plain SharedPPO"), ("ppo_workers", f"plain SharedPPO, {args.workers} rollout workers"),
+                ("ppo_cloning", "PPO with the cloning loss"),
+                ("ppo_cloning_workers", f"PPO with the cloning loss, {args.workers} rollout workers")]
+        for key, name in rows:
+            if f"{key}_over_env" in result:
+                each = " ".join(f"{v:.2f}" for v in result[f"{key}_over_env_each_round"])
+                print(f"{name:<46} {result[f'{key}_agent_steps_per_s']:7.0f} agent steps/s, env alone "
+                      f"{result[f'{key}_env_agent_steps_per_s']:7.0f}: ratio {result[f'{key}_over_env']:.2f} (rounds {each})")
         print(f"rollout forward pass, SB3's policy(obs)  {sb3_us:8.1f} µs per call")
         print(f"rollout forward pass, egos Sampler       {sampler_us:8.1f} µs per call      ratio {sampler_us / sb3_us:.2f}")
     return result

@@ -173,8 +173,9 @@ class LearnerConfig:
 
 @dataclasses.dataclass(frozen=True)
 class RuntimeConfig:
-    """How fast a job runs, never what it learns: the same config with another runtime gives the
-    same learner (up to floating-point order of threaded kernels)."""
+    """How fast a job runs, never what it learns: the same config with other thread counts gives
+    the same learner (up to floating-point order of threaded kernels); another worker count the
+    same recipe on other episodes (``workers``)."""
 
     update_threads: int = 1
     """Torch threads for PPO's updates between rollouts; driving stays on one. With the 256-wide
@@ -182,8 +183,11 @@ class RuntimeConfig:
     fit_threads: int | None = None
     """Torch threads for the warm start's fits (``egos.warm_start``); None: every core."""
     workers: int = 0
-    """Processes that drive episodes, each with its own SUMO: the league's Ray actors, or the warm
-    start's demonstration workers; 0: this process."""
+    """Processes that drive episodes, each with its own SUMO: the league's Ray actors, the warm
+    start's demonstration workers, or ``egos.train``'s PPO rollout workers (``egos.workers``,
+    each driving ``n_steps / workers`` transitions per agent of a rollout); 0: this process.
+    Unlike the thread counts, it changes which episodes a learner drives (each worker has its own
+    seed stream), though not the size of its rollouts in ``egos.train``."""
     ray_address: str | None = None
     """An existing Ray cluster for the league to join; None starts a local Ray with this machine's cores."""
 

@@ -212,6 +212,10 @@ class SharedPPO(PPO):
         critic_warmup_steps: the learner's first phase: while its agent steps (``steps_before``
             plus this run's) are at most this, an update optimises the value loss alone.
         steps_before: agent steps the learner made before this run (a league's later phases).
+        workers: 0 drives in this process; N drives each rollout in N processes
+            (``egos.workers.RolloutWorkers``, started at the first rollout), each filling its own
+            columns with ``n_steps / N`` transitions per agent, so a rollout is as large as in
+            one process. ``n_steps`` must be a multiple of N.
         **ppo_kwargs: stable-baselines3 PPO arguments (``n_steps`` is per agent).
 
     ``cloning`` (set by ``egos.learner.make_learner``): an auxiliary cloning loss
@@ -223,9 +227,17 @@ class SharedPPO(PPO):
     def __init__(self, parallel_env, *, episode_seed: int = 0, on_transition: Callable | None = None,
                  policy: str = "MlpPolicy", n_slots: int | None = None, reward_scale: float = 1.0,
                  update_threads: int | None = None, critic_warmup_steps: int = 0, steps_before: int = 0,
-                 **ppo_kwargs) -> None:
+                 workers: int = 0, **ppo_kwargs) -> None:
         agents = list(parallel_env.possible_agents)
         observation_space, action_space = shared_spaces(parallel_env)
+        if workers:
+            n_steps = int(ppo_kwargs.get("n_steps", 2048))
+            if n_steps % workers:
+                raise ValueError(f"n_steps ({n_steps}) must be a multiple of the rollout workers ({workers}): "
+                                 "each drives an equal share of every agent's transitions")
+            if on_transition is not None:
+                raise ValueError("on_transition sees transitions in this process; rollout workers drive elsewhere")
+            ppo_kwargs["n_steps"], n_slots = n_steps // workers, workers * len(agents)
         super().__init__(policy, SpacesOnlyVecEnv(n_slots or len(agents), observation_space, action_space),
                          **ppo_kwargs)
         silence_without_tensorboard(self)
@@ -238,6 +250,14 @@ class SharedPPO(PPO):
         self.critic_warmup_steps = critic_warmup_steps
         self.steps_before = steps_before
         self.cloning = None
+        self.workers = workers
+        self._rollout_workers = None
+
+    def close_workers(self) -> None:
+        """Stop the rollout worker processes, if any were started (they start again when needed)."""
+        if self._rollout_workers is not None:
+            self._rollout_workers.close()
+            self._rollout_workers = None
 
     def _between_rollouts(self):
         return torch_threads(self.update_threads) if self.update_threads else contextlib.nullcontext()
@@ -333,6 +353,8 @@ class SharedPPO(PPO):
             callback.update_locals(locals())
             return callback.on_step()
 
+        if self.workers:
+            return self._collect_on_workers(callback, rollout_buffer, n_rollout_steps)
         self.collector.ep_info_buffer = self.ep_info_buffer  # SB3 creates the buffer in learn()
         collected = self.collector.collect(self.policy, n_rollout_steps, self.gamma, self.device,
                                            on_transition=self.on_transition, on_step=on_step,
@@ -341,6 +363,25 @@ class SharedPPO(PPO):
             return False
         fill_rollout_buffer(rollout_buffer, self.policy, *collected, self.device)
         callback.update_locals(locals())
+        with self._between_rollouts():
+            callback.on_rollout_end()
+        return True
+
+    def _collect_on_workers(self, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
+        """One rollout from the worker processes: each drives its columns with the current weights.
+        The callback sees the rollout's steps at once, after the drive (as with Ray's workers)."""
+        from egos.workers import RolloutWorkers
+
+        if self._rollout_workers is None:
+            self._rollout_workers = RolloutWorkers(self.workers, self.parallel_env.config, self.policy, seed=self.seed)
+        columns, tails, infos = self._rollout_workers.collect(self.policy, n_rollout_steps, self.gamma,
+                                                              self.reward_scale)
+        self.ep_info_buffer.extend(infos)
+        self.num_timesteps += sum(len(c) for c in columns)
+        callback.update_locals(locals())
+        if not callback.on_step():
+            return False
+        fill_rollout_buffer(rollout_buffer, self.policy, columns, tails, self.device)
         with self._between_rollouts():
             callback.on_rollout_end()
         return True

@@ -65,6 +65,7 @@ from egos.learner import (LearnerConfig, RuntimeConfig, check_action_weights, la
                           weighted_cross_entropy)
 from egos.policies import check_policy
 from egos.threads import torch_threads
+from egos.workers import policy_recipe, policy_weights
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,14 +227,9 @@ class EpisodeWorkers:
         import multiprocessing
 
         self.gamma, self.reward_scale = gamma, reward_scale
-        # The policy travels as its class and constructor arguments (SB3's own save recipe, which
-        # leaves out share_features_extractor: without it a policy with two encoders would come
-        # back with one), its weights as numpy arrays with each task: torch tensors sent to a
-        # process would share memory with this one's live parameters.
-        arguments = policy._get_constructor_parameters()
-        if hasattr(policy, "share_features_extractor"):
-            arguments["share_features_extractor"] = policy.share_features_extractor
-        recipe = (type(policy), arguments)
+        # The policy travels as its class and constructor arguments, its weights as numpy arrays
+        # with each task (egos.workers).
+        recipe = policy_recipe(policy)
         self.pool = multiprocessing.get_context("spawn").Pool(
             count, initializer=_start_worker, initargs=(env_config, teacher, seed, recipe))
 
@@ -248,8 +244,7 @@ class EpisodeWorkers:
         """The teacher's (``driver`` None) or a policy's (``driver``, of the class the workers were
         built with) greedy episodes on ``seeds``, each state labelled by the teacher."""
         chunks = [seeds[i:i + self.CHUNK_EPISODES] for i in range(0, len(seeds), self.CHUNK_EPISODES)]
-        weights = None if driver is None else {k: v.detach().cpu().numpy().copy()
-                                                for k, v in driver.state_dict().items()}
+        weights = None if driver is None else policy_weights(driver)
         tasks = [(chunk, weights, self.gamma, self.reward_scale) for chunk in chunks]
         joined = None
         for part, chunk in zip(self.pool.imap(_drive_chunk, tasks), chunks):  # in seed order

@@ -51,7 +51,8 @@ class TrainConfig:
     learner: LearnerConfig = LearnerConfig()
     """The learner (``egos.learner``): the same section means the same learner in the league."""
     runtime: RuntimeConfig = RuntimeConfig()
-    """Speed only: ``update_threads`` (egos.train drives in this process)."""
+    """Speed only: ``update_threads``, and ``workers``: PPO's rollouts driven in that many processes
+    (``egos.workers``; 0: in this process)."""
 
     def __post_init__(self) -> None:
         _require(self.budget > 0, "budget", f"must be positive, got {self.budget}")
@@ -59,8 +60,7 @@ class TrainConfig:
         _require(self.wall_budget_s is None or self.wall_budget_s > 0, "wall_budget_s",
                  f"must be positive seconds or null, got {self.wall_budget_s}")
         refuse_unsupported("runtime", self.runtime, {
-            "workers": "it drives in this process; worker processes are the league's and the warm start's",
-            "ray_address": "it runs no Ray workers", "fit_threads": "it makes no warm-start fits (egos.warm_start)"},
+            "ray_address": "its rollout workers are local processes (egos.workers)", "fit_threads": "it makes no warm-start fits (egos.warm_start)"},
             "egos.train")
 
 
@@ -134,8 +134,11 @@ def _learn(config: TrainConfig, env, run_dir: Path, resolved: dict, started: flo
     learner = config.learner
     layout = env.layout.describe()
     teacher = None if learner.cloning.teacher is None else make_teacher(learner.cloning.teacher, env)
+    if config.runtime.workers and learner.algorithm != "ppo":
+        raise ConfigError(f"runtime.workers: drives PPO's rollouts; {learner.algorithm} learns in this process")
+    worker_args = {"workers": config.runtime.workers} if config.runtime.workers else {}
     model = make_learner(learner, env, seed=config.seed, layout=layout, runtime=config.runtime,
-                         tensorboard=run_dir / "tensorboard", teacher=teacher)
+                         tensorboard=run_dir / "tensorboard", teacher=teacher, **worker_args)
 
     def save(steps: int) -> None:
         # wall_s: seconds since this run started (for budgets in minutes)
@@ -150,8 +153,12 @@ def _learn(config: TrainConfig, env, run_dir: Path, resolved: dict, started: flo
     if learner.init is not None:
         save(0)  # the start (e.g. a warm start's clone) before the learner touches it
     deadline = None if config.wall_budget_s is None else started + config.wall_budget_s
-    model.learn(total_timesteps=config.budget, tb_log_name=learner.algorithm,
-                callback=TrainingProgress(config.budget, config.checkpoint_every, save, deadline))
+    try:
+        model.learn(total_timesteps=config.budget, tb_log_name=learner.algorithm,
+                    callback=TrainingProgress(config.budget, config.checkpoint_every, save, deadline))
+    finally:
+        if worker_args:
+            model.close_workers()
     save(model.num_timesteps)
 
 

@@ -32,6 +32,7 @@ import numpy as np
 import torch as th
 
 from egos.marl import ColumnCollector, SharedPPO, fill_rollout_buffer
+from egos.workers import collect_fragment, policy_weights
 
 EVAL_CHUNK_EPISODES = 10  # episodes per evaluation task at most (measured: 5 gave 1.2x on 2 actors, 10 gave 1.9x)
 
@@ -103,12 +104,7 @@ class _Worker:
             self._phase_key = key
         self._policy.load_state_dict({k: th.as_tensor(v) for k, v in weights.items()})
         self._policy.set_training_mode(False)
-        columns, tails = self._collector.collect(self._policy, n_steps, gamma, "cpu",
-                                                 reward_scale=setup["reward_scale"])
-        infos = list(self._collector.ep_info_buffer)
-        self._collector.ep_info_buffer.clear()
-        plain = [[(o, a, r, s, float(v), float(lp)) for o, a, r, s, v, lp in column] for column in columns]
-        return plain, tails, infos
+        return collect_fragment(self._collector, self._policy, n_steps, gamma, setup["reward_scale"])
 
     def _start_phase(self, setup: dict, attempt: int) -> None:
         from stable_baselines3.common.policies import ActorCriticPolicy
@@ -247,7 +243,7 @@ class RayPPO(SharedPPO):
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
         callback.on_rollout_start()
-        weights = ray.put({k: v.detach().cpu().numpy() for k, v in self.policy.state_dict().items()})
+        weights = ray.put(policy_weights(self.policy))
         def fragment(actor, restarts):  # the restart count reseeds a rebuilt actor's episodes
             return actor.collect.remote(self.setup, weights, n_rollout_steps, self.gamma, restarts)
 

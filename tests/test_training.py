@@ -173,8 +173,8 @@ def test_train_config_rejects_unknown_keys_and_bad_values(tmp_path):
         load_config(None, {"learner.algorithm": "a2c"})
     with pytest.raises(arena.ConfigError, match="ppo: unknown config key"):  # the old flat section
         config_from_dict(TrainConfig, {"ppo": {"n_steps": 64}})
-    with pytest.raises(arena.ConfigError, match="runtime.workers: egos.train cannot use it"):
-        load_config(None, {"runtime.workers": 2})
+    with pytest.raises(arena.ConfigError, match="runtime.ray_address: egos.train cannot use it"):
+        load_config(None, {"runtime.ray_address": "auto"})
     with pytest.raises(arena.ConfigError, match="wall_budget_s: must be positive"):
         load_config(None, {"wall_budget_s": 0})
     cloning_without_states = load_config(None, {"learner.cloning.weight": 0.1})
