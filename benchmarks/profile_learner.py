@@ -129,9 +129,9 @@ def main(argv: list[str] | None = None) -> dict:
         "warm start": (lambda: clone.append(make_warm_start(warm, run_dir=out / "warm")), split_warm_start),
         "PPO with the cloning loss": (lambda: train(load_config(CONFIGS / "fine_tune.json", {
             "learner.init": str(clone[0]), "budget": args.steps, "checkpoint_every": args.steps,
-            "learner.ppo.critic_warmup_steps": 0}), out), split_ppo),
+            "learner.ppo.critic_warmup_steps": 0, "runtime.workers": 0}), out), split_ppo),
         "plain PPO": (lambda: train(load_config(CONFIGS / "train_scratch.json", {
-            "budget": args.steps, "checkpoint_every": args.steps}), out), split_ppo),
+            "budget": args.steps, "checkpoint_every": args.steps, "runtime.workers": 0}), out), split_ppo),
     }
     result = {"episodes": args.episodes, "steps": args.steps, "jobs": {}}
     for name, (job, split) in jobs.items():
