@@ -68,9 +68,6 @@ from egos.threads import torch_threads
 from egos.workers import policy_recipe, policy_weights
 
 
-FIT_PRECISIONS = ("float32", "bfloat16")
-
-
 @dataclasses.dataclass(frozen=True)
 class WarmStartConfig:
     """A warm start (``python -m egos.warm_start``): the teacher, the fits, the evaluation of the
@@ -113,10 +110,6 @@ class WarmStartConfig:
     tune_episodes: int = 100
     """Episodes of the tune split (``arena.splits``) on which the teacher and the clone are
     driven greedily after the fit; their outcomes go into the checkpoint's metadata. 0: none."""
-    fit_precision: str = "float32"
-    """The fits' matrix products: "float32", or "bfloat16" (``torch.autocast`` on the CPU: the
-    weights, the optimiser and the loss stay in float32, the encoder's and heads' products run in
-    bfloat16, which this machine's AVX-512 BF16 units do about 1.4 times as fast)."""
     store_demonstrations: bool = True
     """Keep every labelled state with the checkpoint (``demonstrations.npz``), for a learner's
     cloning loss (``cloning.demonstrations``)."""
@@ -139,8 +132,6 @@ class WarmStartConfig:
         _require(self.dagger_episodes >= 1, "dagger_episodes", f"must be >= 1, got {self.dagger_episodes}")
         _require(self.dagger_epochs >= 1, "dagger_epochs", f"must be >= 1, got {self.dagger_epochs}")
         _require(self.tune_episodes >= 0, "tune_episodes", f"must be >= 0, got {self.tune_episodes}")
-        _require(self.fit_precision in FIT_PRECISIONS, "fit_precision",
-                 f"must be one of {FIT_PRECISIONS}, got {self.fit_precision!r}")
         check_action_weights(self.action_weights, "action_weights")
         try:
             check_policy(self.teacher)
@@ -366,7 +357,6 @@ def _fit(policy, demos: Demonstrations, config: WarmStartConfig, *, seed: int, e
     n_epochs = config.epochs if epochs is None else epochs
     fit_values = config.value_coef > 0
     weights = label_weights(config.action_weights)
-    low_precision = config.fit_precision == "bfloat16"
     end = config.learning_rate if config.learning_rate_end is None else config.learning_rate_end
     # a bar per fit: the warm start's first fit alone runs for minutes
     for epoch in tqdm(range(n_epochs), desc=f"fitting to {len(obs)} demonstrations", unit="epoch", leave=False):
@@ -376,18 +366,13 @@ def _fit(policy, demos: Demonstrations, config: WarmStartConfig, *, seed: int, e
         totals = {"policy_loss": 0.0, "value_loss": 0.0} if fit_values else {"policy_loss": 0.0}
         for start in range(0, len(obs), config.batch_size):
             batch = order[start:start + config.batch_size]
-            with th.autocast("cpu", dtype=th.bfloat16, enabled=low_precision):
-                if fit_values:
-                    values, logits = actor_critic_outputs(policy, obs[batch])
-                else:  # the actor alone: the value function's forward pass would be half the work
-                    values, logits = None, actor_logits(policy, obs[batch])
-            # the loss in float32: a softmax in bfloat16 would round the log-probabilities to 3 digits
-            log_prob = th.distributions.Categorical(logits=logits.float()).log_prob(actions[batch])
             if fit_values:
-                value_loss = th.nn.functional.mse_loss(values.float().flatten(), returns[batch])
+                values, log_prob, _ = policy.evaluate_actions(obs[batch], actions[batch])
+                value_loss = th.nn.functional.mse_loss(values.flatten(), returns[batch])
                 totals["value_loss"] += value_loss.item() * len(batch)
                 value_term = config.value_coef * value_loss
-            else:
+            else:  # the actor alone: the value function's forward pass would be half the work
+                log_prob = policy.get_distribution(obs[batch]).log_prob(actions[batch])
                 value_term = 0.0
             policy_loss = weighted_cross_entropy(log_prob, actions[batch], weights)
             loss = policy_loss + value_term
@@ -399,26 +384,6 @@ def _fit(policy, demos: Demonstrations, config: WarmStartConfig, *, seed: int, e
     policy.set_training_mode(False)
     stats["agreement"] = agreement(policy, demos)
     return stats
-
-
-def actor_logits(policy, observations: th.Tensor) -> th.Tensor:
-    """The SB3 actor-critic's action logits (what ``policy.get_distribution`` normalises)."""
-    from stable_baselines3.common.policies import BaseModel
-
-    # BaseModel's: ActorCriticPolicy's own override returns both encoders' features when unshared
-    features = BaseModel.extract_features(policy, observations, policy.pi_features_extractor)
-    return policy.action_net(policy.mlp_extractor.forward_actor(features))
-
-
-def actor_critic_outputs(policy, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-    """(values, action logits) of the SB3 actor-critic, as ``policy.evaluate_actions`` computes them."""
-    features = policy.extract_features(observations)
-    if policy.share_features_extractor:
-        latent_pi, latent_vf = policy.mlp_extractor(features)
-    else:
-        latent_pi, latent_vf = policy.mlp_extractor.forward_actor(features[0]), \
-            policy.mlp_extractor.forward_critic(features[1])
-    return policy.value_net(latent_vf), policy.action_net(latent_pi)
 
 
 def greedy_driver(policy) -> SimpleNamespace:
