@@ -66,3 +66,44 @@ def test_rollout_workers_refuse_what_they_cannot_honour(make_env, tmp_path):
         SharedPPO(env, n_steps=64, batch_size=64, workers=2, on_transition=lambda *a: None)
     with pytest.raises(arena.ConfigError, match="runtime.workers: drives PPO's rollouts; dqn"):
         train(load_config(None, {"learner.algorithm": "dqn", "runtime.workers": 2}), run_dir=tmp_path / "dqn")
+
+
+def test_workers_end_when_their_learner_is_killed(tmp_path):
+    """A learner killed with SIGKILL (no clean-up of its own) leaves no worker behind: each worker
+    sees its pipe close and exits."""
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "learner.py"
+    script.write_text(
+        "import os, sys, time\n"
+        "import arena\n"
+        "from egos.marl import SharedPPO\n"
+        "from egos.workers import RolloutWorkers\n"
+        "if __name__ == '__main__':\n"
+        "    env = arena.parallel_env(n_egos=2)\n"
+        "    workers = RolloutWorkers(2, env.config, SharedPPO(env, n_steps=64, batch_size=64).policy, seed=0)\n"
+        "    print(' '.join(str(p.pid) for p in workers._processes), flush=True)\n"
+        "    time.sleep(600)\n")
+    learner = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        pids = [int(p) for p in learner.stdout.readline().split()]
+        assert len(pids) == 2 and all(_alive(p) for p in pids)
+        learner.kill()
+        learner.wait()
+        deadline = time.time() + 60
+        while any(_alive(p) for p in pids) and time.time() < deadline:
+            time.sleep(0.2)
+        assert not any(_alive(p) for p in pids)
+    finally:
+        learner.kill()
+
+
+def _alive(pid: int) -> bool:
+    """True while process ``pid`` runs (a zombie, dead but not yet reaped, counts as gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
