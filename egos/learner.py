@@ -187,7 +187,8 @@ class RuntimeConfig:
     start's demonstration workers, or ``egos.train``'s PPO rollout workers (``egos.workers``,
     each driving ``n_steps / workers`` transitions per agent of a rollout); 0: this process.
     Unlike the thread counts, it changes which episodes a learner drives (each worker has its own
-    seed stream), though not the size of its rollouts in ``egos.train``."""
+    seed stream), though not the size of its rollouts in ``egos.train``; the league's actors each
+    drive a full ``n_steps`` per agent, so there a rollout grows with the count (SB3's ``n_envs``)."""
     ray_address: str | None = None
     """An existing Ray cluster for the league to join; None starts a local Ray with this machine's cores."""
 
