@@ -368,15 +368,23 @@ class SharedPPO(PPO):
         return True
 
     def _collect_on_workers(self, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
-        """One rollout from the worker processes: each drives its columns with the current weights.
-        The callback sees the rollout's steps at once, after the drive (as with Ray's workers)."""
+        """One rollout from the worker processes: each drives its columns with the current weights."""
         from egos.workers import RolloutWorkers
 
         if self._rollout_workers is None:
             self._rollout_workers = RolloutWorkers(self.workers, self.parallel_env.config, self.policy, seed=self.seed)
-        columns, tails, infos = self._rollout_workers.collect(self.policy, n_rollout_steps, self.gamma,
-                                                              self.reward_scale)
-        self.ep_info_buffer.extend(infos)
+        fragments = self._rollout_workers.collect(self.policy, n_rollout_steps, self.gamma, self.reward_scale)
+        return self.take_fragments(fragments, callback, rollout_buffer)
+
+    def take_fragments(self, fragments, callback: BaseCallback, rollout_buffer: RolloutBuffer) -> bool:
+        """A rollout driven elsewhere (this learner's worker processes, the league's Ray actors):
+        ``fragments``, each (columns, tails, finished episodes' infos), joined in order into the
+        buffer. The callback sees the rollout's steps at once, after the drive."""
+        columns, tails = [], []
+        for fragment_columns, fragment_tails, infos in fragments:
+            columns += fragment_columns
+            tails += fragment_tails
+            self.ep_info_buffer.extend(infos)
         self.num_timesteps += sum(len(c) for c in columns)
         callback.update_locals(locals())
         if not callback.on_step():

@@ -95,14 +95,15 @@ class RolloutWorkers:
 
     def collect(self, policy, n_steps: int, gamma: float, reward_scale: float):
         """Every worker's fragment of ``n_steps`` transitions per agent with ``policy``'s current
-        weights: (columns, tails, finished episodes' infos), joined in worker order."""
+        weights, in worker order: each (columns, tails, finished episodes' infos), as
+        ``egos.marl.SharedPPO.take_fragments`` joins them."""
         weights = policy_weights(policy)
         for index, connection in enumerate(self._connections):
             try:
                 connection.send(("collect", weights, n_steps, gamma, reward_scale))
             except (BrokenPipeError, OSError):
                 raise self._died(index) from None
-        columns, tails, infos = [], [], []
+        fragments = []
         for index, connection in enumerate(self._connections):
             try:
                 kind, *reply = connection.recv()
@@ -110,10 +111,8 @@ class RolloutWorkers:
                 raise self._died(index) from None
             if kind == "error":
                 raise RuntimeError(f"rollout worker {index} failed:\n{reply[0]}")
-            columns += reply[0]
-            tails += reply[1]
-            infos += reply[2]
-        return columns, tails, infos
+            fragments.append(tuple(reply))
+        return fragments
 
     def _died(self, index: int) -> RuntimeError:
         self._processes[index].join(timeout=5)

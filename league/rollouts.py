@@ -31,7 +31,7 @@ from typing import Callable
 import numpy as np
 import torch as th
 
-from egos.marl import ColumnCollector, SharedPPO, fill_rollout_buffer
+from egos.marl import ColumnCollector, SharedPPO
 from egos.workers import collect_fragment, policy_weights
 
 EVAL_CHUNK_EPISODES = 10  # episodes per evaluation task at most (measured: 5 gave 1.2x on 2 actors, 10 gave 1.9x)
@@ -247,16 +247,4 @@ class RayPPO(SharedPPO):
         def fragment(actor, restarts):  # the restart count reseeds a rebuilt actor's episodes
             return actor.collect.remote(self.setup, weights, n_rollout_steps, self.gamma, restarts)
 
-        units = [fragment] * len(self.pool)
-        columns, tails = [], []
-        for fragment_columns, fragment_tails, infos in self.pool.run(units):
-            columns += fragment_columns
-            tails += fragment_tails
-            self.ep_info_buffer.extend(infos)
-        self.num_timesteps += sum(len(c) for c in columns)
-        callback.update_locals(locals())
-        if not callback.on_step():
-            return False
-        fill_rollout_buffer(rollout_buffer, self.policy, columns, tails, self.device)
-        callback.on_rollout_end()
-        return True
+        return self.take_fragments(self.pool.run([fragment] * len(self.pool)), callback, rollout_buffer)

@@ -21,7 +21,10 @@ def test_each_worker_drives_what_this_process_drives_with_its_seed_and_a_killed_
     env = make_env(n_egos=2)
     policy = SharedPPO(env, n_steps=64, batch_size=64, seed=3).policy
     with RolloutWorkers(2, env.config, policy, seed=3) as workers:
-        columns, tails, infos = workers.collect(policy, 40, 0.99, 1.0)
+        fragments = workers.collect(policy, 40, 0.99, 1.0)
+        assert len(fragments) == 2  # one per worker, in worker order
+        columns = [column for fragment in fragments for column in fragment[0]]
+        tails = [tail for fragment in fragments for tail in fragment[1]]
         assert len(columns) == len(tails) == 4 and all(len(c) == 40 for c in columns)  # 2 workers x 2 egos
         for index in range(2):
             seed = worker_seed(3, index)
