@@ -8,10 +8,11 @@ Measures agent steps per second (one per ego per decision, 2 egos) of
    fine-tune config's env (the ego frame with extra fields and the shaped reward);
 2. plain PPO: ``egos.marl.SharedPPO`` learning with its default settings (n_steps 512, batch
    256, 5 epochs, SB3's 64x64 MLP) on the default scenario;
-3. PPO with the cloning loss: ``configs/fine_tune.json``'s learner (slot-set encoders, 256x256
-   heads, 10 epochs of batch 512 on 2 update threads, the cloning loss with teacher D labelling
-   every rollout state), started from ``zoo/teacher_d_clone`` without the critic warm-up and
-   without stored demonstrations (the zoo keeps none), on that config's env;
+3. PPO with the cloning loss: ``configs/fine_tune.json``'s learner (its networks, today slot-set
+   encoders of 64x64 and 128x128 heads; 10 epochs of batch 512 on 2 update threads, the cloning
+   loss with teacher D labelling every rollout state), started from ``zoo/warm_start_s0`` (the
+   clone of ``configs/warm_start.json``, which has those networks) without the critic warm-up
+   and without stored demonstrations (the zoo keeps none), on that config's env;
 
 each learner after a warm-up of two rollouts and updates, first driving in this process, then
 with its rollouts on ``--workers`` processes (``egos.workers``, as ``runtime.workers`` gives in
@@ -111,7 +112,7 @@ def ppo_with_cloning(steps: int, rounds: int, n_epochs: int | None = None,
     from egos.threads import torch_threads
     from egos.train import load_config, make_teacher
 
-    overrides = {"learner.init": str(ROOT / "zoo" / "teacher_d_clone"), "learner.ppo.critic_warmup_steps": 0,
+    overrides = {"learner.init": str(ROOT / "zoo" / "warm_start_s0"), "learner.ppo.critic_warmup_steps": 0,
                  "learner.cloning.demonstrations": False}
     if n_epochs is not None:
         overrides["learner.ppo.n_epochs"] = n_epochs
