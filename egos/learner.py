@@ -358,14 +358,18 @@ class CloningLoss:
             return c.weight
         return c.weight * max(0.0, 1.0 - step / c.decay_steps)
 
-    def add_rollout(self, observations: np.ndarray) -> None:
-        """With a teacher: label every state of a rollout (all of them real transitions) and keep them."""
+    def add_rollout(self, observations: np.ndarray, labels: np.ndarray | None = None) -> None:
+        """With a teacher: label every state of a rollout (all of them real transitions) and keep them.
+        ``labels``: the teacher's actions for those states, already made elsewhere (the rollout
+        workers, ``egos.workers``), shaped like ``observations`` without its last axis."""
         if self.teacher is None:
             return
         states = observations.reshape(-1, observations.shape[-1]).astype(np.float32)
-        labels = self.teacher.act(dict(enumerate(states)))
+        if labels is None:
+            chosen = self.teacher.act(dict(enumerate(states)))
+            labels = np.array([chosen[i] for i in range(len(states))], dtype=np.int64)
         self._observations.append(th.as_tensor(states))
-        self._actions.append(th.as_tensor(np.array([labels[i] for i in range(len(states))], dtype=np.int64)))
+        self._actions.append(th.as_tensor(np.asarray(labels, dtype=np.int64).reshape(len(states))))
 
     def loss(self, policy) -> th.Tensor:
         """The weighted cross-entropy of ``policy`` on a fresh random batch of labelled states."""

@@ -284,8 +284,9 @@ class SharedPPO(PPO):
         clip_range_vf = None if self.clip_range_vf is None else self.clip_range_vf(self._current_progress_remaining)
         critic_only = self.in_critic_warmup()
         cloning_weight = 0.0
-        if self.cloning is not None:
-            self.cloning.add_rollout(self.rollout_buffer.observations)  # before get() shuffles the buffer
+        if self.cloning is not None:  # before get() shuffles the buffer; the workers' labels if they made them
+            labels = self._rollout_workers.labels if self._rollout_workers is not None else None
+            self.cloning.add_rollout(self.rollout_buffer.observations, labels=labels)
             cloning_weight = 0.0 if critic_only else self.cloning.weight_at(self.learner_steps)
         logs: dict[str, list[float]] = {k: [] for k in ("entropy_loss", "policy_gradient_loss", "value_loss",
                                                         "approx_kl", "clip_fraction", "cloning_loss")}
@@ -372,7 +373,9 @@ class SharedPPO(PPO):
         from egos.workers import RolloutWorkers
 
         if self._rollout_workers is None:
-            self._rollout_workers = RolloutWorkers(self.workers, self.parallel_env.config, self.policy, seed=self.seed)
+            teacher = self.cloning.config.teacher if self.cloning is not None else None
+            self._rollout_workers = RolloutWorkers(self.workers, self.parallel_env.config, self.policy, seed=self.seed,
+                                                   teacher=teacher)
         fragments = self._rollout_workers.collect(self.policy, n_rollout_steps, self.gamma, self.reward_scale)
         return self.take_fragments(fragments, callback, rollout_buffer)
 

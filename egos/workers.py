@@ -13,6 +13,11 @@ batches are the same size. The columns come back in worker order: for a given se
 count the run repeats bit for bit; another count drives other episodes (each worker draws its
 episode seeds and its action samples from its own stream, ``worker_seed``).
 
+With a cloning ``teacher`` (``learner.cloning.teacher``), each worker also labels every state of
+its columns with its own copy of that teacher while the learner waits for the slowest worker,
+instead of the learner labelling the whole rollout after it: the same labels (the teacher is a
+function of the float32 observation the buffer holds), computed on the workers' cores.
+
 The league drives its phases on Ray actors instead (``league.rollouts``), which survive a killed
 worker; these are plain processes for a single training run: a worker that fails raises its
 error here, and the learner stops.
@@ -65,19 +70,24 @@ class RolloutWorkers:
         env_config: the learner's ``arena.config.EnvConfig``; each worker builds its own env from it.
         policy: the learner's SB3 actor-critic policy (its architecture; weights go with each rollout).
         seed: the learner's seed; worker ``k`` uses ``worker_seed(seed, k)``.
+        teacher: an ego policy name (``egos.policies``) that labels every state of every column
+            (:attr:`labels` after each :meth:`collect`); None: no labels.
 
     Use it as a context manager, or call :meth:`close`.
     """
 
-    def __init__(self, count: int, env_config, policy, *, seed: int) -> None:
+    def __init__(self, count: int, env_config, policy, *, seed: int, teacher: str | None = None) -> None:
         if count < 1:
             raise ValueError(f"RolloutWorkers: count must be at least 1, got {count}")
         context = multiprocessing.get_context("spawn")
         recipe = policy_recipe(policy)
+        self.labels: np.ndarray | None = None
+        """After :meth:`collect` with a teacher: its action for every state, shaped (n_steps, columns)
+        like the rollout buffer's observations (columns in worker order); otherwise None."""
         self._connections, self._processes = [], []
         for index in range(count):
             mine, theirs = context.Pipe()
-            process = context.Process(target=_serve, args=(theirs, env_config, recipe, worker_seed(seed, index)),
+            process = context.Process(target=_serve, args=(theirs, env_config, recipe, worker_seed(seed, index), teacher),
                                       daemon=True, name=f"rollout-worker-{index}")
             process.start()
             theirs.close()
@@ -103,7 +113,7 @@ class RolloutWorkers:
                 connection.send(("collect", weights, n_steps, gamma, reward_scale))
             except (BrokenPipeError, OSError):
                 raise self._died(index) from None
-        fragments = []
+        fragments, labels = [], []
         for index, connection in enumerate(self._connections):
             try:
                 kind, *reply = connection.recv()
@@ -111,7 +121,10 @@ class RolloutWorkers:
                 raise self._died(index) from None
             if kind == "error":
                 raise RuntimeError(f"rollout worker {index} failed:\n{reply[0]}")
-            fragments.append(tuple(reply))
+            *fragment, fragment_labels = reply
+            fragments.append(tuple(fragment))
+            labels.append(fragment_labels)
+        self.labels = None if labels[0] is None else np.concatenate(labels, axis=1)
         return fragments
 
     def _died(self, index: int) -> RuntimeError:
@@ -134,12 +147,22 @@ class RolloutWorkers:
         self._connections, self._processes = [], []
 
 
-def _serve(connection, env_config, recipe, seed: int) -> None:
-    """A worker's life: build the env, the policy and the collector once, then serve fragments."""
+def label_columns(teacher, columns) -> np.ndarray:
+    """``teacher``'s action for every state of ``columns`` (as :func:`collect_fragment` returns them),
+    shaped (positions, columns), from the float32 observations a rollout buffer stores."""
+    states = np.stack([np.stack([row[0] for row in column]) for column in columns], axis=1).astype(np.float32)
+    flat = states.reshape(-1, states.shape[-1])
+    chosen = teacher.act(dict(enumerate(flat)))
+    return np.array([chosen[i] for i in range(len(flat))], dtype=np.int64).reshape(states.shape[:2])
+
+
+def _serve(connection, env_config, recipe, seed: int, teacher_name: str | None) -> None:
+    """A worker's life: build the env, the policy, the collector and the teacher once, then serve fragments."""
     env = None
     try:
         import arena
         from egos.marl import ColumnCollector
+        from egos.policies import make_policy
 
         th.set_num_threads(1)  # one core per worker: SUMO and a small forward pass
         env = arena.parallel_env(config=env_config)
@@ -148,13 +171,17 @@ def _serve(connection, env_config, recipe, seed: int) -> None:
         policy.set_training_mode(False)
         th.manual_seed(seed)  # its action samples (egos.inference.Sampler draws from torch's generator)
         collector = ColumnCollector(env, seed)
+        # as egos.train.make_teacher builds the learner's own teacher
+        teacher = None if teacher_name is None else make_policy(teacher_name, env, np.random.default_rng(0))
         while True:
             message = connection.recv()
             if message[0] == "close":
                 return
             _, weights, n_steps, gamma, reward_scale = message
             policy.load_state_dict({k: th.from_numpy(v) for k, v in weights.items()})
-            connection.send(("ok", *collect_fragment(collector, policy, n_steps, gamma, reward_scale)))
+            fragment = collect_fragment(collector, policy, n_steps, gamma, reward_scale)
+            labels = None if teacher is None else label_columns(teacher, fragment[0])
+            connection.send(("ok", *fragment, labels))
     except (EOFError, KeyboardInterrupt):
         return
     except Exception:  # the learner raises it, with this worker's traceback

@@ -45,6 +45,34 @@ def test_each_worker_drives_what_this_process_drives_with_its_seed_and_a_killed_
             workers.collect(policy, 8, 0.99, 1.0)
 
 
+def test_workers_label_their_states_as_the_learner_would(make_env):
+    """With a cloning teacher each worker labels its columns; in buffer order those labels are the
+    teacher's own actions on the buffer's float32 states, so the cloning pool is the one the
+    learner would have labelled itself."""
+    from egos.learner import CloningConfig, CloningLoss
+    from egos.train import make_teacher
+
+    env = make_env(n_egos=2, observation={"extra_fields": ["heading", "signals", "present"]})  # what teacher D reads
+    policy = SharedPPO(env, n_steps=64, batch_size=64, seed=3).policy
+    with RolloutWorkers(2, env.config, policy, seed=3, teacher="cam_trusting@D") as workers:
+        fragments = workers.collect(policy, 40, 0.99, 1.0)
+        labels = workers.labels
+    columns = [column for fragment in fragments for column in fragment[0]]
+    # the rollout buffer's layout: (positions, columns, observation)
+    observations = np.stack([np.stack([row[0] for row in column]) for column in columns], axis=1).astype(np.float32)
+    assert labels.shape == (40, 4) and observations.shape[:2] == (40, 4)
+    teacher = make_teacher("cam_trusting@D", env)
+    chosen = teacher.act(dict(enumerate(observations.reshape(-1, observations.shape[-1]))))
+    assert labels.reshape(-1).tolist() == [chosen[i] for i in range(160)]
+    assert len(set(labels.reshape(-1).tolist())) > 1  # the teacher does more than one thing here
+    pools = []
+    for given in (labels, None):
+        pool = CloningLoss(CloningConfig(weight=1.0, teacher="cam_trusting@D"), None, teacher=teacher)
+        pool.add_rollout(observations, labels=given)
+        pools.append((pool._observations[0], pool._actions[0]))
+    assert th.equal(pools[0][0], pools[1][0]) and th.equal(pools[0][1], pools[1][1])
+
+
 def test_egos_train_on_rollout_workers_repeats_and_keeps_the_rollout_size(tmp_path):
     """runtime.workers 2: each rollout holds n_steps per agent (half from each worker), the budget
     is spent, and the same config gives the same weights."""
