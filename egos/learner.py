@@ -329,6 +329,12 @@ def weighted_cross_entropy(log_prob: th.Tensor, actions: th.Tensor, weights: th.
     return -(w * log_prob).sum() / w.sum()
 
 
+def teacher_labels(teacher, states: np.ndarray) -> np.ndarray:
+    """``teacher``'s action for each row of ``states`` (float32, one observation per row), as int64."""
+    chosen = teacher.act(dict(enumerate(states)))
+    return np.array([chosen[i] for i in range(len(states))], dtype=np.int64)
+
+
 class CloningLoss:
     """:class:`CloningConfig` at work inside a PPO learner: the labelled states, the schedule and
     the loss. ``SharedPPO`` calls :meth:`add_rollout` once per update (before the buffer is
@@ -366,8 +372,7 @@ class CloningLoss:
             return
         states = observations.reshape(-1, observations.shape[-1]).astype(np.float32)
         if labels is None:
-            chosen = self.teacher.act(dict(enumerate(states)))
-            labels = np.array([chosen[i] for i in range(len(states))], dtype=np.int64)
+            labels = teacher_labels(self.teacher, states)
         self._observations.append(th.as_tensor(states))
         self._actions.append(th.as_tensor(np.asarray(labels, dtype=np.int64).reshape(len(states))))
 

@@ -30,6 +30,8 @@ import traceback
 import numpy as np
 import torch as th
 
+from egos.learner import teacher_labels
+
 
 def policy_recipe(policy) -> tuple[type, dict]:
     """The policy's class and constructor arguments, from which a process builds a copy (SB3's own
@@ -151,9 +153,7 @@ def label_columns(teacher, columns) -> np.ndarray:
     """``teacher``'s action for every state of ``columns`` (as :func:`collect_fragment` returns them),
     shaped (positions, columns), from the float32 observations a rollout buffer stores."""
     states = np.stack([np.stack([row[0] for row in column]) for column in columns], axis=1).astype(np.float32)
-    flat = states.reshape(-1, states.shape[-1])
-    chosen = teacher.act(dict(enumerate(flat)))
-    return np.array([chosen[i] for i in range(len(flat))], dtype=np.int64).reshape(states.shape[:2])
+    return teacher_labels(teacher, states.reshape(-1, states.shape[-1])).reshape(states.shape[:2])
 
 
 def _serve(connection, env_config, recipe, seed: int, teacher_name: str | None) -> None:
