@@ -43,9 +43,12 @@ def test_a_killed_evaluation_actor_is_restarted_and_its_chunk_redone_whole(pool)
                base_env=base, scripted_sigma=0.3)
     expected = play_match(**job)  # in this process
     pool.play_matches([job])      # warm: both actors have imported everything
+    started = time.perf_counter()
+    pool.play_matches([job])      # how long a chunk takes on this host today (0.4 s on a fast one)
+    chunk_s = time.perf_counter() - started
     restarts = sum(pool.restarts)
     pid = pool.pids()[0]
-    killer = _kill_later(pid, 0.4)
+    killer = _kill_later(pid, chunk_s / 3)  # well inside the chunk, whatever the host's speed
     (rows,) = pool.play_matches([job])  # two chunks of 10 episodes, one per actor
     killer.join()
     assert sum(pool.restarts) == restarts + 1, "the kill should have hit a running chunk"
@@ -64,8 +67,11 @@ def test_a_killed_training_actor_drops_its_fragment_and_training_goes_on(pool):
                          probe, seed=3, layout=probe.layout, learner_class=RayPPO, pool=pool,
                          opponents=opponents, view_args=view_args)
     model.learn(total_timesteps=1)  # warm: the actors build their views
+    started = time.perf_counter()
+    model.learn(total_timesteps=1, reset_num_timesteps=True)  # how long a rollout's fragments take today
+    rollout_s = time.perf_counter() - started
     restarts = sum(pool.restarts)
-    killer = _kill_later(pool.pids()[1], 0.3)
+    killer = _kill_later(pool.pids()[1], rollout_s / 3)  # inside the first rollout, whatever the host's speed
     model.learn(total_timesteps=2 * 2 * 256 * 2, reset_num_timesteps=True)
     killer.join()
     model.parallel_env.close()
