@@ -9,7 +9,7 @@ Measures agent steps per second (one per ego per decision, 2 egos) of
 2. plain PPO: ``egos.marl.SharedPPO`` learning with its default settings (n_steps 512, batch
    256, 5 epochs, SB3's 64x64 MLP) on the default scenario;
 3. PPO with the cloning loss: ``configs/fine_tune.json``'s learner (its networks, today slot-set
-   encoders of 64x64 and 128x128 heads; 4 epochs of batch 512 on 2 update threads, the cloning
+   encoders of 64x64 and 128x128 heads; 4 epochs of batch 1,024 on 2 update threads, the cloning
    loss with teacher D labelling every rollout state), started from ``zoo/warm_start_s0`` (the
    clone of ``configs/warm_start.json``, which has those networks) without the critic warm-up
    and without stored demonstrations (the zoo keeps none), on that config's env;
