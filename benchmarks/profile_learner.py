@@ -29,9 +29,11 @@ own wall time under the profiler (the baseline of the figures).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import json
 import pstats
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -135,7 +137,8 @@ def main(argv: list[str] | None = None) -> dict:
     }
     result = {"episodes": args.episodes, "steps": args.steps, "jobs": {}}
     for name, (job, split) in jobs.items():
-        stats, total = profile(job)
+        with contextlib.redirect_stdout(sys.stderr):  # the learners' own lines: stdout is the result's
+            stats, total = profile(job)
         parts = split(stats, total)
         result["jobs"][name] = {"wall_s": round(total, 1), "share": {k: round(v / total, 3) for k, v in parts.items()}}
     if args.json:
