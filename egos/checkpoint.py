@@ -30,7 +30,7 @@ import gymnasium
 import numpy as np
 import torch as th
 from safetensors import SafetensorError
-from safetensors.torch import load_model, save_model
+from safetensors.torch import load_model, save_file
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.dqn.policies import DQNPolicy
 
@@ -73,6 +73,21 @@ def git_revision() -> str:
         return "unknown"
 
 
+def stored_tensors(policy: BasePolicy) -> tuple[dict, dict[str, str]]:
+    """The policy's ``state_dict`` as it is stored: each tensor that several modules share (SB3's
+    shared features extractor) once, under its first name, and ``{dropped name: kept name}``.
+    ``load_model`` restores every dropped name from the module's own sharing."""
+    tensors, aliases, first = {}, {}, {}
+    for name, tensor in policy.state_dict().items():
+        key = (tensor.data_ptr(), tensor.dtype, tuple(tensor.shape), tensor.stride())
+        if key in first:
+            aliases[name] = first[key]
+        else:
+            first[key] = name
+            tensors[name] = tensor.contiguous()
+    return tensors, aliases
+
+
 def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, observation_layout: dict,
                     config: dict, extra: dict | None = None, attach=None) -> Path:
     """Write ``policy`` as a checkpoint folder at ``path`` (atomically; an existing one is replaced).
@@ -82,9 +97,11 @@ def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, obs
     tmp = path.parent / f".{path.name}.tmp-{uuid.uuid4().hex}"
     tmp.mkdir(parents=True)
     try:
-        # save_model writes a tensor that several modules share (SB3's shared features
-        # extractor) once; load_model restores every name that points at it
-        save_model(policy, str(tmp / WEIGHTS))
+        tensors, aliases = stored_tensors(policy)
+        # One metadata entry: safetensors writes its metadata from a hash map whose order changes
+        # from process to process, so one entry per alias (save_model's way) made the same
+        # weights a different file, and a different weights_sha256, in every run
+        save_file(tensors, str(tmp / WEIGHTS), metadata={"aliases": json.dumps(aliases, sort_keys=True)})
         meta = {
             "format_version": FORMAT_VERSION,
             "algorithm": algorithm,

@@ -111,6 +111,36 @@ def test_save_load_round_trip_gives_identical_actions(checkpoint):
     assert len(meta["weights_sha256"]) == 64 and "torch" in meta["versions"]
 
 
+SAVE_AGAIN = """
+import sys
+from egos.checkpoint import load_policy, save_checkpoint
+policy, meta = load_policy(sys.argv[1])
+save_checkpoint(policy, sys.argv[2], algorithm="ppo", observation_layout=meta["observation"]["layout"], config={})
+"""
+
+
+def test_the_same_weights_are_the_same_file_in_separate_processes(tmp_path):
+    # A slot-set policy names its actor's extractor twice (features_extractor and
+    # pi_features_extractor), and safetensors' metadata order changes from process to process
+    import subprocess
+    import sys
+
+    from egos.checkpoint import stored_tensors
+
+    zoo = Path(__file__).parent.parent / "zoo" / "warm_start_s0"
+    policy, _ = load_policy(zoo)
+    assert stored_tensors(policy)[1]  # the case with aliased tensors
+    for name in ("a", "b"):
+        result = subprocess.run([sys.executable, "-c", SAVE_AGAIN, str(zoo), str(tmp_path / name)],
+                                capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0, result.stderr
+    first, second = ((tmp_path / n / "weights.safetensors").read_bytes() for n in ("a", "b"))
+    assert first == second
+    again, _ = load_policy(tmp_path / "a")
+    saved, loaded = policy.state_dict(), again.state_dict()
+    assert saved.keys() == loaded.keys() and all(th.equal(saved[k], loaded[k]) for k in saved)
+
+
 def copy_of(path, tmp_path):
     import shutil
 
