@@ -62,6 +62,15 @@ the README; each one is a case where the cautions above wait for a car that cann
   (within LEADER_AHEAD_M along its heading) is queued too: it cannot pull away before its
   leader, so it keeps its own estimate instead of the ``other_accel_mps2`` window.
 
+One defence, off by default (teacher D trusts every claim; the league's probes of
+results/league.md L23 use it as a teacher):
+
+* ``distrust_suspicion`` (below 1 turns it on): a sender whose share of CAMs that failed the
+  misbehaviour checks (the observation's "suspicion" field, ``arena.misbehaviour``) is above this
+  share and that claims to be within ``distrust_radius_m`` of the junction's centre is a conflict
+  while the ego can still stop: its claims cannot be timed, so the ego waits until it has gone.
+  Honest senders fail no check in the default scenario's traffic, so the rule costs nothing there.
+
 It needs the observation's extra fields "heading", "signals" and "present"
 (:data:`REQUIRED_OBSERVATION`) and frame_stack 1; it reads either frame of positions (an
 ego-frame observation is turned back into the junction frame first).
@@ -106,6 +115,8 @@ class CamTrustingParams:
     yield_standing_mps: float = STANDING_MPS
     queue_leaders: bool = False
     follow_past_line: bool = False
+    distrust_suspicion: float = 1.0  # a share in [0, 1]; 1: every claim is trusted (off)
+    distrust_radius_m: float = 80.0  # [m] from the junction's centre, by the distrusted sender's claim
 
 
 # Named variants of the CAM-trusting ego, the teachers of the learned egos (results/learned_egos.md
@@ -193,6 +204,9 @@ class CamTrustingEgo:
             self._paths_by_turn.setdefault(m.turn, []).append((edges, self.geometry.junction_path(*edges)))
 
         self.ego_frame = layout.get("frame", "junction") == "ego"
+        if params.distrust_suspicion < 1.0 and "suspicion" not in fields:
+            raise ValueError(f"{self.name}: distrust_suspicion needs the observation's \"suspicion\" field "
+                             f"(observation.extra_fields and misbehaviour.defence \"suspicion\")")
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
         return {agent: self._decide(self._junction_frame(obs.reshape(-1, self.n_fields)))
@@ -303,6 +317,9 @@ class CamTrustingEgo:
                 continue
             if crossing_far:
                 continue
+            if self._distrusted(slot, other):
+                conflict = True  # its claims cannot be timed: wait while it is near
+                break
             other_arm, other_distance = self._approach(other)
             if other_arm is None:
                 if other_distance < self.stop_line_m + 1.0 and self._occupant_conflicts(
@@ -357,6 +374,13 @@ class CamTrustingEgo:
             return SPEED_UP
         stopping = me.v * me.v / (2 * p.brake_mps2)
         return SLOW_DOWN if to_line > stopping + 0.5 else SPEED_UP
+
+    def _distrusted(self, slot: np.ndarray, other: _Seen) -> bool:
+        """Whether ``other``'s claims fail the misbehaviour checks often enough (its suspicion
+        share above distrust_suspicion) and it claims to be within distrust_radius_m of the centre."""
+        p = self.params
+        return (p.distrust_suspicion < 1.0 and slot[self.field["suspicion"]] > p.distrust_suspicion
+                and math.hypot(other.x - self.centre[0], other.y - self.centre[1]) < p.distrust_radius_m)
 
     def _leader_gap(self, me: _Seen, other: _Seen) -> bool | None:
         """None if ``other`` does not lead the ego, else whether it is closer than a safe gap.

@@ -341,6 +341,61 @@ def test_each_caution_of_teacher_d_turns_a_failed_drive_into_a_success(make_env,
     assert passed[agent] == "success" and not crashes
 
 
+SUSPICION_OBSERVATION = {"extra_fields": ["heading", "signals", "present", "suspicion"]}
+
+
+def test_distrusting_flagged_senders_turns_an_active_evident_crash_into_a_crossing(make_env):
+    """Seed 7 against active-evident adversaries (sigma 0.3): teacher D believes veh_2's lies and
+    ego_0 runs into it (SUMO's own collision); with distrust_suspicion 0 it waits for the flagged
+    car and crosses, and SUMO reports no collision in the episode."""
+    env = make_env(n_egos=2, sigma=0.3, adversaries={"mix": {"active_evident": 1.0}},
+                   observation=SUSPICION_OBSERVATION, misbehaviour={"defence": "suspicion"})
+    trusting, trusting_crashes = _teacher_d_episode(env, 7)
+    assert trusting["ego_0"] == "collision" and {"ego_0", "veh_2"} in trusting_crashes
+    assert env.role_of("veh_2") == "adversary"
+    distrusting, crashes = _teacher_d_episode(env, 7, distrust_suspicion=0.0)
+    assert distrusting["ego_0"] == "success" and not crashes
+
+
+def test_distrust_waits_for_a_flagged_sender_near_the_junction_only(make_env):
+    """The same observation with one other car's suspicion share raised: above the threshold and
+    claimed within the radius it holds the ego back; at the threshold, or beyond the radius, the
+    decision is teacher D's own."""
+    from egos.rule_based import SLOW_DOWN, SPEED_UP, CamTrustingParams
+
+    env = make_env(n_egos=1, observation=SUSPICION_OBSERVATION, misbehaviour={"defence": "suspicion"})
+    fields = env.layout.describe()["fields_per_slot"]
+    teacher_d = CamTrustingEgo(env, CamTrustingParams(**TEACHER_D))
+    distrusting = CamTrustingEgo(env, CamTrustingParams(**TEACHER_D, distrust_suspicion=0.1, distrust_radius_m=80.0))
+    far = CamTrustingEgo(env, CamTrustingParams(**TEACHER_D, distrust_suspicion=0.1, distrust_radius_m=1.0))
+    observations, _ = env.reset(seed=0, options={"population": Population((
+        VehicleSpec("ego_0", "ego", "W_E", WARMUP_S, LIMIT), VehicleSpec("veh_0", "honest", "S_N", WARMUP_S, LIMIT)))})
+    held = 0
+    while env.agents:
+        slots = observations["ego_0"].reshape(-1, len(fields))
+        assert not slots[:, fields.index("suspicion")].any()  # honest claims fail no check
+        assert distrusting.act(observations) == teacher_d.act(observations)
+        if slots[1, fields.index("present")] > 0.5:
+            for share, expect_held in ((0.5, True), (0.1, False)):
+                lying = slots.copy()
+                lying[1, fields.index("suspicion")] = share
+                d = distrusting.act({"ego_0": lying.ravel()})["ego_0"]
+                assert far.act({"ego_0": lying.ravel()}) == teacher_d.act({"ego_0": lying.ravel()})
+                if not expect_held:
+                    assert d == teacher_d.act({"ego_0": lying.ravel()})["ego_0"]
+                elif teacher_d.act({"ego_0": lying.ravel()})["ego_0"] == SPEED_UP and d == SLOW_DOWN:
+                    held += 1
+        observations, _, _, _, _ = env.step(teacher_d.act(observations))
+    assert held >= 1
+
+
+def test_distrust_needs_the_suspicion_field(make_env):
+    from egos.rule_based import CamTrustingParams
+
+    with pytest.raises(ValueError, match="suspicion"):
+        CamTrustingEgo(make_env(observation=REQUIRED_OBSERVATION), CamTrustingParams(distrust_suspicion=0.0))
+
+
 def test_yield_standing_tells_a_car_pulling_away_from_one_that_waits(make_env):
     """A minor-road car (S_W) waits at its line for the major-road ego (W_E). Seen as standing it
     is trusted to keep waiting; seen at 0.3 m/s (SUMO's driver pulling away) teacher D no longer
