@@ -237,12 +237,15 @@ class MisbehaviourConfig:
     """Claimed or implied deceleration above this (SUMO's emergency braking) is implausible [m/s^2]."""
     appearance_radius_m: float = 20.0
     """A sender's first CAM must place it within this of a network entry [m]."""
+    consistency_window_s: float = 0.0
+    """0: off; W > 0: the "window" check, consistency over claims at least W apart [s]
+    (``arena.misbehaviour``)."""
 
     def __post_init__(self) -> None:
         _require(self.defence in MISBEHAVIOUR_DEFENCES, "misbehaviour.defence",
                  f"must be one of {MISBEHAVIOUR_DEFENCES}, got {self.defence!r}")
         for name in ("lane_tolerance_m", "speed_tolerance", "consistency_tolerance_m", "consistency_tolerance_share",
-                     "max_accel_mps2", "max_decel_mps2", "appearance_radius_m"):
+                     "max_accel_mps2", "max_decel_mps2", "appearance_radius_m", "consistency_window_s"):
             _require(getattr(self, name) >= 0, f"misbehaviour.{name}", f"must be >= 0, got {getattr(self, name)}")
 
 

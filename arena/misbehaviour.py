@@ -12,6 +12,11 @@ Per message, each check that fails sets a bit of its flags (:data:`CHECKS`):
 * ``appearance``: a sender's first claim places it farther than ``appearance_radius_m`` from every
   network entry (sudden appearance: vehicles enter at the ends of the approaches);
 * ``time``: a claim is not newer than the sender's previous one (a replayed message);
+* ``window`` (with ``consistency_window_s`` > 0): the consistency test over a longer baseline:
+  the straight distance from the sender's claim at least that long ago against the distance its
+  claimed speeds cover since (trapezoids), with the same tolerances. At 10 CAMs per second a
+  speed lie of a few m/s moves each claim by under the per-message tolerance, never over a
+  second (results/league.md L23: the learned attackers' favourite lie);
 * ``range``: the claimed position is beyond radio range of the receiver (range plausibility;
   it depends on the receiver, so :func:`out_of_range` checks it at delivery).
 
@@ -30,7 +35,8 @@ from arena.cam import ACCEL, SPEED, TIME, X, Y
 from arena.config import MisbehaviourConfig
 from arena.junction import off_road
 
-CHECKS = {"off_road": 1, "speed": 2, "accel": 4, "consistency": 8, "appearance": 16, "time": 32, "range": 64}
+CHECKS = {"off_road": 1, "speed": 2, "accel": 4, "consistency": 8, "appearance": 16, "time": 32, "range": 64,
+          "window": 128}
 
 
 def check_names(flags: int) -> list[str]:
@@ -39,10 +45,10 @@ def check_names(flags: int) -> list[str]:
 
 
 @njit(cache=True)
-def _check(slots, claims, last, has_last, segments, entries, limits, flags_out):
+def _check(slots, claims, last, has_last, anchor, covered, segments, entries, limits, flags_out):
     """Check claims (n, CAM_FIELDS) of senders ``slots`` in order; updates the per-slot last claims."""
-    lane_tol, max_speed, max_accel, max_decel, tol_m, tol_share, appear_r = (
-        limits[0], limits[1], limits[2] + 1e-6, limits[3] + 1e-6, limits[4], limits[5], limits[6])
+    lane_tol, max_speed, max_accel, max_decel, tol_m, tol_share, appear_r, window_s = (
+        limits[0], limits[1], limits[2] + 1e-6, limits[3] + 1e-6, limits[4], limits[5], limits[6], limits[7])
     # (the 1e-6: SUMO's emergency braking at exactly -9 m/s^2 differences to -9.000000001)
     for i in range(len(slots)):
         s = slots[i]
@@ -67,12 +73,22 @@ def _check(slots, claims, last, has_last, segments, entries, limits, flags_out):
                 implied = (row[SPEED] - prev[SPEED]) / dt
                 if implied > max_accel or implied < -max_decel:
                     f |= 4
+                if window_s > 0.0:  # anchor: [time, x, y] of the window's first claim
+                    covered[s] += expected
+                    if row[TIME] - anchor[s, 0] >= window_s - 1e-9:
+                        straight = math.hypot(row[X] - anchor[s, 1], row[Y] - anchor[s, 2])
+                        if abs(straight - covered[s]) > tol_m + tol_share * covered[s]:
+                            f |= 128
+                        anchor[s, 0], anchor[s, 1], anchor[s, 2] = row[TIME], row[X], row[Y]
+                        covered[s] = 0.0
         else:
             nearest = np.inf
             for k in range(len(entries)):
                 nearest = min(nearest, math.hypot(row[X] - entries[k, 0], row[Y] - entries[k, 1]))
             if nearest > appear_r:
                 f |= 16
+            anchor[s, 0], anchor[s, 1], anchor[s, 2] = row[TIME], row[X], row[Y]
+            covered[s] = 0.0
         if not (f & 32):  # a replayed (older) claim does not replace the newest one
             last[s, :] = row
             has_last[s] = True
@@ -110,17 +126,20 @@ class MisbehaviourDetector:
         self.entries = geometry.entries
         self.limits = np.array([config.lane_tolerance_m, speed_limit_mps * (1 + config.speed_tolerance),
                                 config.max_accel_mps2, config.max_decel_mps2, config.consistency_tolerance_m,
-                                config.consistency_tolerance_share, config.appearance_radius_m])
+                                config.consistency_tolerance_share, config.appearance_radius_m,
+                                config.consistency_window_s])
         self.last = np.zeros((n_slots, 7))
         self.has_last = np.zeros(n_slots, dtype=np.bool_)
+        self.anchor = np.zeros((n_slots, 3))  # the window's first claim: time [s], x, y [m]
+        self.covered = np.zeros(n_slots)  # distance the claimed speeds cover since it [m]
         self.sent = np.zeros(n_slots)
         self.flagged = np.zeros(n_slots)
 
     def check(self, slots: np.ndarray, claims: np.ndarray) -> np.ndarray:
         """Flags (n,) of claims (n, CAM_FIELDS) from senders ``slots``, in time order."""
         flags = np.zeros(len(slots), dtype=np.int64)
-        _check(np.asarray(slots, dtype=np.int64), claims, self.last, self.has_last, self.segments, self.entries,
-               self.limits, flags)
+        _check(np.asarray(slots, dtype=np.int64), claims, self.last, self.has_last, self.anchor, self.covered,
+               self.segments, self.entries, self.limits, flags)
         np.add.at(self.sent, slots, 1.0)
         np.add.at(self.flagged, slots, (flags != 0).astype(float))
         return flags

@@ -79,10 +79,35 @@ def test_passive_adversaries_drive_and_claim_within_the_honest_envelope(make_env
         assert lies.max() > 5.0 or signal_lies.any(), "it never lied"
 
 
-def test_honest_claims_pass_every_check(make_env):
-    env = make_env()
+@pytest.mark.parametrize("window_s", [0.0, 1.0])
+def test_honest_claims_pass_every_check(make_env, window_s):
+    env = make_env(misbehaviour={"consistency_window_s": window_s})
     for log, mask, claimed_flags, _ in claims_and_truth(env, range(4), role="honest"):
+        assert mask.sum() > 0
         assert np.all(claimed_flags[mask] == 0)
+
+
+def test_the_window_check_sees_a_speed_lie_that_each_message_hides(make_env):
+    """Active-evident adversaries claiming 5 m/s less than they drive: every message passes the
+    per-message checks (each claim moves under the consistency tolerance at 10 Hz), while the
+    window check over 1 s flags most of their windows; passive (plausible) liars pass both."""
+    from arena.config import MisbehaviourConfig
+
+    env = make_env(sigma=0.3, adversaries={"mix": {"active_evident": 1.0}, "attacks": {"active_evident": {"const_speed_offset": 1.0}}})
+    per_message, windowed = MisbehaviourConfig(), MisbehaviourConfig(consistency_window_s=1.0)
+    windows = flagged = 0
+    for log, mask, claimed_flags, _ in claims_and_truth(env, range(3)):
+        assert mask.sum() > 0 and np.all(claimed_flags[mask] == 0)  # the env's own checks: per message
+        assert np.all(check_cam_log(log, per_message, env.geometry, LIMIT)[mask] == 0)
+        flags = check_cam_log(log, windowed, env.geometry, LIMIT)[mask]
+        assert np.all(flags & ~CHECKS["window"] == 0)
+        flagged += int(np.count_nonzero(flags))
+        windows += int(mask.sum()) // 10  # one window per ten claims of 0.1 s
+    assert flagged > 0.5 * windows, (flagged, windows)
+    env.close()  # one libsumo simulation per process
+    passive = make_env(sigma=0.5)
+    for log, mask, _, _ in claims_and_truth(passive, range(3)):
+        assert np.all(check_cam_log(log, windowed, passive.geometry, LIMIT)[mask] == 0)
 
 
 def test_active_adversaries_trip_a_check_in_most_episodes(make_env):

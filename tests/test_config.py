@@ -70,6 +70,7 @@ def test_unknown_scenario_lists_known_ones():
     ({"gui": True}, "gui"),
     ({"ego_arms": ["N"]}, "ego_arms"),
     ({"ego_arms": ["N", "N"]}, "ego_arms"),
+    ({"misbehaviour": {"consistency_window_s": -1.0}}, "misbehaviour.consistency_window_s"),
 ])
 def test_out_of_range_values_name_their_field(settings, field):
     with pytest.raises(ConfigError, match=f"^{field}: "):
