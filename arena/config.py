@@ -214,6 +214,7 @@ class AttackerConfig:
 
 
 MISBEHAVIOUR_DEFENCES = ("off", "drop", "suspicion")
+SUSPICION_MEASURES = ("share", "flagged")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,10 +241,16 @@ class MisbehaviourConfig:
     consistency_window_s: float = 0.0
     """0: off; W > 0: the "window" check, consistency over claims at least W apart [s]
     (``arena.misbehaviour``)."""
+    suspicion: str = "share"
+    """What the "suspicion" field says of a sender: "share", the share of its claims so far that
+    failed a check; "flagged", 1 once any of them failed one (a sender flagged once, long ago,
+    keeps a share under 0.01, which a network barely tells from 0: results/league.md L23)."""
 
     def __post_init__(self) -> None:
         _require(self.defence in MISBEHAVIOUR_DEFENCES, "misbehaviour.defence",
                  f"must be one of {MISBEHAVIOUR_DEFENCES}, got {self.defence!r}")
+        _require(self.suspicion in SUSPICION_MEASURES, "misbehaviour.suspicion",
+                 f"must be one of {SUSPICION_MEASURES}, got {self.suspicion!r}")
         for name in ("lane_tolerance_m", "speed_tolerance", "consistency_tolerance_m", "consistency_tolerance_share",
                      "max_accel_mps2", "max_decel_mps2", "appearance_radius_m", "consistency_window_s"):
             _require(getattr(self, name) >= 0, f"misbehaviour.{name}", f"must be >= 0, got {getattr(self, name)}")

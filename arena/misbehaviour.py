@@ -145,7 +145,10 @@ class MisbehaviourDetector:
         return flags
 
     def suspicion(self) -> np.ndarray:
-        """Per slot, the share of its claims so far that failed a check (0 before any)."""
+        """Per slot, the share of its claims so far that failed a check (0 before any), or with
+        ``config.suspicion`` "flagged", 1 once any did."""
+        if self.config.suspicion == "flagged":
+            return (self.flagged > 0).astype(float)
         return np.divide(self.flagged, self.sent, out=np.zeros_like(self.flagged), where=self.sent > 0)
 
 

@@ -224,6 +224,25 @@ def test_suspicion_feature_marks_evident_adversaries(make_env):
     assert env.layout.field_names[-1] == "suspicion"
 
 
+def test_the_flagged_measure_is_one_for_every_sender_with_a_failed_claim(make_env):
+    """misbehaviour.suspicion "flagged": 1 exactly for the senders with a failed claim so far, 0
+    for the rest (honest ones included); the share of those same senders is in (0, 1]."""
+    settings = dict(sigma=0.3, adversaries={"mix": {"active_evident": 1.0}}, observation={"extra_fields": ["suspicion"]})
+    env = make_env(misbehaviour={"defence": "suspicion", "suspicion": "flagged"}, **settings)
+    env.reset(seed=2)
+    for _ in range(20):
+        if env.agents:
+            env.step({a: 1 for a in env.agents})
+    detector = env.channel.detector
+    flagged = detector.suspicion()
+    assert set(np.unique(flagged)) == {0.0, 1.0}
+    assert np.array_equal(flagged == 1.0, detector.flagged > 0)
+    share = np.divide(detector.flagged, detector.sent, out=np.zeros_like(detector.flagged), where=detector.sent > 0)
+    assert np.all((share > 0) == (flagged == 1.0)) and share.max() <= 1.0
+    honest = [k for k, v in enumerate(env.population.vehicles) if v.role == "honest"]
+    assert not flagged[honest].any()
+
+
 def test_trusting_ego_crosses_an_empty_junction(make_env):
     env = make_env(n_egos=1, observation=REQUIRED_OBSERVATION)
     ego = CamTrustingEgo(env)

@@ -71,6 +71,7 @@ def test_unknown_scenario_lists_known_ones():
     ({"ego_arms": ["N"]}, "ego_arms"),
     ({"ego_arms": ["N", "N"]}, "ego_arms"),
     ({"misbehaviour": {"consistency_window_s": -1.0}}, "misbehaviour.consistency_window_s"),
+    ({"misbehaviour": {"suspicion": "count"}}, "misbehaviour.suspicion"),
 ])
 def test_out_of_range_values_name_their_field(settings, field):
     with pytest.raises(ConfigError, match=f"^{field}: "):
