@@ -4,22 +4,24 @@
 
 ``--window S``: the misbehaviour checks with ``consistency_window_s`` S (default: the probes' env, 0).
 """
-import sys, json
+import argparse
+import dataclasses
+
 import pandas as pd
+
 from arena.splits import split_seeds
 from league.config import load_league_config
 from league.matches import play_match
-import dataclasses
-args = sys.argv[1:]
-window = 0.0
-if "--window" in args:
-    k = args.index("--window")
-    window = float(args[k + 1])
-    del args[k:k + 2]
+
+parser = argparse.ArgumentParser()
+parser.add_argument("episodes", type=int)
+parser.add_argument("specs", nargs="+")
+parser.add_argument("--window", type=float, default=0.0)
+args = parser.parse_args()
 cfg = load_league_config("results/league_l23/probes/p15_m1_start_lr1e-4.json")
-env = dataclasses.replace(cfg.env, misbehaviour=dataclasses.replace(cfg.env.misbehaviour, consistency_window_s=window))
-seeds = split_seeds("tune", int(args[0]))
-for spec in args[1:]:
+env = dataclasses.replace(cfg.env, misbehaviour=dataclasses.replace(cfg.env.misbehaviour, consistency_window_s=args.window))
+seeds = split_seeds("tune", args.episodes)
+for spec in args.specs:
     for att in ("scripted:none", "scripted:active_evident"):
         rows = play_match(spec, att, seeds, base_env=env, scripted_sigma=0.3)
         d = pd.DataFrame(rows)

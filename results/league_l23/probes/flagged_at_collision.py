@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pandas as pd
 
-from arena.cam import X, Y
+from arena.cam import TIME, X, Y
 from arena.splits import split_seeds
 from league.matches import match_base_env, match_env
 
@@ -25,20 +25,24 @@ def main(ego: str, attacker: str, episodes: int) -> None:
     with match_env(ego, attacker, base_env=base, scripted_sigma=0.3) as (env, policy):
         cx, cy = env.scenario.centre_xy
         first_flag, trace = {}, {}
+        slots = {"of": {}, "population": None}  # the episode's id -> slot map
 
         def listen(e):
             detector = e.channel.detector
             if detector is None or e.channel.last_sent is None:
                 return
             senders, true_cams, claimed = e.channel.last_sent
+            if slots["population"] is not e.population:  # a new episode (reset drives steps too)
+                slots["population"] = e.population
+                slots["of"] = {v.vehicle_id: k for k, v in enumerate(e.population.vehicles)}
             share = detector.suspicion()
             for i, s in enumerate(senders):
                 if not s.startswith("attacker"):
                     continue
-                slot = e._slot_of[s]
+                slot, now = slots["of"][s], float(true_cams[i, TIME])
                 if share[slot] > 0 and s not in first_flag:
-                    first_flag[s] = e._time_s
-                trace[s] = (e._time_s, float(share[slot]), math.hypot(claimed[i, X] - cx, claimed[i, Y] - cy),
+                    first_flag[s] = now
+                trace[s] = (now, float(share[slot]), math.hypot(claimed[i, X] - cx, claimed[i, Y] - cy),
                             math.hypot(true_cams[i, X] - cx, true_cams[i, Y] - cy))
         env.add_step_listener(listen)
         for seed in split_seeds("tune", episodes):
