@@ -38,6 +38,26 @@ def test_committed_league_assessments_recompute_from_their_records(tmp_path):
         assessment_tables.main([str(tmp_path)])
 
 
+def test_outcome_shares_sum_to_one_and_agree_with_the_assessment():
+    import assessment_tables
+
+    folder = ROOT / "results" / "league_l24" / "seed1"
+    shares = assessment_tables.outcome_shares(folder)
+    figures = json.loads((folder / "assessment" / "assessment.json").read_text())["egos"]
+    assert {"scripted:none", "scripted:active_evident", "exploit-best_response"} <= set(shares)
+    for opponent, egos in shares.items():
+        for ego, row in egos.items():
+            assert sum(row.values()) == pytest.approx(1.0), (opponent, ego)
+    for ego, cell in figures.items():  # the same drives as the assessment's own rates
+        assert shares["scripted:none"][ego]["success"] == pytest.approx(cell["honest_success"]["rate"])
+        assert shares["scripted:none"][ego]["collision"] == pytest.approx(cell["honest_collision"]["rate"])
+        assert (shares["scripted:active_evident"][ego]["collision"]
+                == pytest.approx(cell["collision_vs_active_evident"]["rate"]))
+    lines = assessment_tables.outcome_lines(shares)
+    assert "| ego@g2 | " + " | ".join(f"{shares['scripted:active_evident']['ego@g2'][o]:.4f}"
+                                      for o in assessment_tables.OUTCOMES) + " |" in lines
+
+
 def test_fixed_attackers_drive_every_rule_and_the_interceptor_is_its_constant_action():
     import fixed_attackers
 
