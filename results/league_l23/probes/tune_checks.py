@@ -1,13 +1,15 @@
 """L23's tune figures and checks of one league ego against its controls, from the committed records.
 
     .venv/bin/python results/league_l23/probes/tune_checks.py EGO CONTROL_A [--control-b PROBE] [--best-responses B_EGO B_CONTROL_A]
+                                                              [--best-response-b B_CONTROL_B]
 
 EGO, CONTROL_A, PROBE: values of the ``probe`` column of ``results/league_l23/tune_pits.parquet``
 (e.g. ``p20-s1-g2 p20-s1-control-a``; the start is ``start``). Prints each one's honest and
 active-evident rates, the paired differences (same seed and ego, clustered by episode;
 ``arena.stats.paired_difference``) of EGO against CONTROL_A and the start, the exploitability of
 EGO and CONTROL_A from ``tune_best_responses/<B_EGO>`` and ``<B_CONTROL_A>`` (default: the two
-probes' names with ``-g2`` / ``-control-a`` made ``-g2`` / ``-ctlA``), and the five checks of L23's rule.
+probes' names with ``-g2`` / ``-control-a`` made ``-g2`` / ``-ctlA``), and the five checks of L23's rule;
+with ``--best-response-b``, also control (b)'s exploitability and P21's sixth check, EGO's at most (b)'s.
 """
 import argparse
 import json
@@ -44,6 +46,7 @@ def main():
     parser.add_argument("control_a")
     parser.add_argument("--control-b")
     parser.add_argument("--best-responses", nargs=2)
+    parser.add_argument("--best-response-b", help="tune_best_responses/<name> of control (b)")
     args = parser.parse_args()
     pits = pd.read_parquet(HERE / "tune_pits.parquet")
     names = [args.ego, args.control_a, "start"] + ([args.control_b] if args.control_b else [])
@@ -71,6 +74,10 @@ def main():
         if args.control_b else ("not run" if get(args.ego, ACTIVE, "collision") > 0 else True),
         "exploitability <= half of control (a)'s": e_ego <= 0.5 * e_a + 1e-12,
     }
+    if args.best_response_b:
+        e_b = exploitability(args.best_response_b)
+        print("exploitability", args.best_response_b, e_b)
+        checks["exploitability <= control (b)'s"] = e_ego <= e_b + 1e-12
     for check, holds in checks.items():
         print("check:", check, holds)
 
