@@ -22,6 +22,7 @@ from typing import Iterable
 
 import pandas as pd
 
+from arena.scoring import OUTCOMES
 from arena.splits import split_of
 from arena.stats import mean_interval, rate_interval
 
@@ -79,9 +80,6 @@ def read_records(folder: str | Path) -> pd.DataFrame:
     if not parts:
         raise FileNotFoundError(f"{folder}: no record files (part-*.parquet) here")
     return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
-
-
-OUTCOMES = ("success", "near_miss", "collision", "timeout")
 
 
 def outcome_table(records: pd.DataFrame, by: str | list[str] = "policy") -> pd.DataFrame:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from arena.records import OUTCOMES
 from egos.tables import draw_heatmap
 
-OUTCOMES = ("success", "near_miss", "collision", "timeout")
 OUTCOME_COLOURS = {"success": "tab:green", "near_miss": "tab:orange", "collision": "tab:red", "timeout": "tab:gray"}
 
 

@@ -9,7 +9,7 @@ the records (``league.assess.recompute_assessment``, which writes nothing) and p
 ``league assess`` prints them; ``--check`` instead exits 1 if the recomputed figures differ from
 the committed ``assessment.json``. ``--outcomes`` adds, per opponent of the assessed egos (honest
 traffic, each scripted kind, each best response), the share of every outcome of each ego's drives
-(success, collision, near miss, timeout): what an ego's waiting costs, which no check of issue 19
+(success, near miss, collision, timeout): what an ego's waiting costs, which no check of issue 19
 measures (results/league.md L24's success and timeout columns).
 """
 from __future__ import annotations
@@ -19,10 +19,8 @@ import json
 import sys
 from pathlib import Path
 
-from arena.records import read_records
+from arena.records import OUTCOMES, outcome_table, read_records
 from league.assess import recompute_assessment, summary_text
-
-OUTCOMES = ("success", "collision", "near_miss", "timeout")
 
 
 def recompute(folder: Path) -> dict:
@@ -37,13 +35,12 @@ def outcome_shares(folder: Path) -> dict[str, dict[str, dict[str, float]]]:
     """Opponent -> ego -> outcome -> share of that ego's drives against it (each ego's drive
     counted once, as ``league.assess`` counts it), from ``folder``'s assessment records."""
     records = read_records(folder / "assessment" / "records").drop_duplicates(["policy", "attacker", "seed", "agent"])
+    unknown = set(records.outcome) - set(OUTCOMES)
+    if unknown:
+        raise ValueError(f"{folder}: outcomes {sorted(unknown)} are none of {OUTCOMES}")
     shares: dict[str, dict[str, dict[str, float]]] = {}
-    for (opponent, ego), rows in records.groupby(["attacker", "policy"], sort=True):
-        counts = rows.outcome.value_counts()
-        unknown = set(counts.index) - set(OUTCOMES)
-        if unknown:
-            raise ValueError(f"{folder}: outcomes {sorted(unknown)} are none of {OUTCOMES}")
-        shares.setdefault(opponent, {})[ego] = {o: int(counts.get(o, 0)) / len(rows) for o in OUTCOMES}
+    for row in outcome_table(records, by=["attacker", "policy"]).to_dict("records"):
+        shares.setdefault(row["attacker"], {})[row["policy"]] = {o: row[f"{o}_rate"] for o in OUTCOMES}
     return shares
 
 

@@ -55,9 +55,9 @@ def main():
         for attacker in (HONEST, ACTIVE):
             if name == args.control_b and attacker == HONEST:
                 continue
-            shares = drives(pits, name, attacker).outcome.value_counts(normalize=True)
-            rate[name, attacker] = shares
-            print(name, attacker, {k: round(float(v), 4) for k, v in shares.items()}, f"({len(drives(pits, name, attacker))} drives)")
+            rows = drives(pits, name, attacker)
+            rate[name, attacker] = shares = rows.outcome.value_counts(normalize=True)
+            print(name, attacker, {k: round(float(v), 4) for k, v in shares.items()}, f"({len(rows)} drives)")
     for other in (args.control_a, "start"):
         for attacker, outcome in ((HONEST, "success"), (HONEST, "collision"), (HONEST, "timeout"), (ACTIVE, "collision")):
             print(f"{args.ego} - {other}", attacker, outcome,
