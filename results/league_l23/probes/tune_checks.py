@@ -10,6 +10,7 @@ active-evident rates, the paired differences (same seed and ego, clustered by ep
 EGO and CONTROL_A from ``tune_best_responses/<B_EGO>`` and ``<B_CONTROL_A>`` (default: the two
 probes' names with ``-g2`` / ``-control-a`` made ``-g2`` / ``-ctlA``), and the five checks of L23's rule;
 with ``--best-response-b``, also control (b)'s exploitability and P21's sixth check, EGO's at most (b)'s.
+Exploitabilities are also printed paired (EGO's best response minus the other's, on the same drives).
 """
 import argparse
 import json
@@ -17,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from arena.records import read_records
 from arena.stats import paired_difference
 
 HERE = Path(__file__).parent.parent
@@ -38,6 +40,19 @@ def paired(a, b, outcome):
 
 def exploitability(name):
     return json.loads((HERE / "tune_best_responses" / name / "exploit.json").read_text())["attackers"]["best_response"]["attack_success"]
+
+
+def best_response_drives(name):
+    rows = read_records(HERE / "tune_best_responses" / name / "records")
+    return rows[rows.attacker == "best_response"].drop_duplicates(["seed", "agent"]).sort_values(["seed", "agent"])
+
+
+def paired_exploitability(a, b):
+    """Best response against A minus best response against B, paired on the same tune drives."""
+    a, b = best_response_drives(a), best_response_drives(b)
+    assert list(zip(a.seed, a.agent)) == list(zip(b.seed, b.agent)), "not the same drives"
+    d = paired_difference(a.attack_success.astype(bool).values, b.attack_success.astype(bool).values, clusters=a.seed.values)
+    return f"{d['difference']:+.4f} [{d['low']:+.3f}, {d['high']:+.3f}]"
 
 
 def main():
@@ -64,7 +79,7 @@ def main():
                   paired(drives(pits, args.ego, attacker), drives(pits, other, attacker), outcome))
     b_ego, b_a = args.best_responses or (args.ego, args.control_a.replace("-control-a", "-ctlA"))
     e_ego, e_a = exploitability(b_ego), exploitability(b_a)
-    print("exploitability", b_ego, e_ego, b_a, e_a)
+    print("exploitability", b_ego, e_ego, b_a, e_a, "paired", paired_exploitability(b_ego, b_a))
     get = lambda name, attacker, outcome: float(rate[name, attacker].get(outcome, 0.0))
     checks = {
         "honest success >= control (a)'s - 0.03": get(args.ego, HONEST, "success") >= get(args.control_a, HONEST, "success") - 0.03 - 1e-12,
@@ -76,7 +91,7 @@ def main():
     }
     if args.best_response_b:
         e_b = exploitability(args.best_response_b)
-        print("exploitability", args.best_response_b, e_b)
+        print("exploitability", args.best_response_b, e_b, "paired", paired_exploitability(b_ego, args.best_response_b))
         checks["exploitability <= control (b)'s"] = e_ego <= e_b + 1e-12
     for check, holds in checks.items():
         print("check:", check, holds)
