@@ -1,7 +1,7 @@
 """L23's tune figures and checks of one league ego against its controls, from the committed records.
 
     .venv/bin/python results/league_l23/probes/tune_checks.py EGO CONTROL_A [--control-b PROBE] [--best-responses B_EGO B_CONTROL_A]
-                                                              [--best-response-b B_CONTROL_B]
+                                                              [--best-response-b B_CONTROL_B] [--best-response-g0 B_G0]
 
 EGO, CONTROL_A, PROBE: values of the ``probe`` column of ``results/league_l23/tune_pits.parquet``
 (e.g. ``p20-s1-g2 p20-s1-control-a``; the start is ``start``). Prints each one's honest and
@@ -9,7 +9,9 @@ active-evident rates, the paired differences (same seed and ego, clustered by ep
 ``arena.stats.paired_difference``) of EGO against CONTROL_A and the start, the exploitability of
 EGO and CONTROL_A from ``tune_best_responses/<B_EGO>`` and ``<B_CONTROL_A>`` (default: the two
 probes' names with ``-g2`` / ``-control-a`` made ``-g2`` / ``-ctlA``), and the five checks of L23's rule;
-with ``--best-response-b``, also control (b)'s exploitability and P21's sixth check, EGO's at most (b)'s.
+with ``--best-response-b``, also control (b)'s exploitability and P21's sixth check, EGO's at most (b)'s;
+with ``--best-response-g0``, P22's seventh, the attackers' floor on tune seeds: a best response against the
+league's ego@g0 reaches at least 0.10 of its drives.
 Exploitabilities are also printed paired (EGO's best response minus the other's, on the same drives).
 """
 import argparse
@@ -62,6 +64,7 @@ def main():
     parser.add_argument("--control-b")
     parser.add_argument("--best-responses", nargs=2)
     parser.add_argument("--best-response-b", help="tune_best_responses/<name> of control (b)")
+    parser.add_argument("--best-response-g0", help="tune_best_responses/<name> of the league's ego@g0")
     args = parser.parse_args()
     pits = pd.read_parquet(HERE / "tune_pits.parquet")
     names = [args.ego, args.control_a, "start"] + ([args.control_b] if args.control_b else [])
@@ -93,6 +96,10 @@ def main():
         e_b = exploitability(args.best_response_b)
         print("exploitability", args.best_response_b, e_b, "paired", paired_exploitability(b_ego, args.best_response_b))
         checks["exploitability <= control (b)'s"] = e_ego <= e_b + 1e-12
+    if args.best_response_g0:
+        e_g0 = exploitability(args.best_response_g0)
+        print("exploitability", args.best_response_g0, e_g0)
+        checks["attackers' floor: best response against ego@g0 >= 0.10"] = e_g0 >= 0.10 - 1e-12
     for check, holds in checks.items():
         print("check:", check, holds)
 
