@@ -115,12 +115,7 @@ class CloningConfig:
     weight: float = 0.0
     """The loss's weight at the learner's first agent step [dimensionless]."""
     decay_steps: int = 0
-    """0: the weight stays constant; N: it falls linearly to 0 at the learner's N-th agent step.
-    The schedule is read at the agent step where each update's rollout began."""
-    start_steps: int = 0
-    """0: on from the learner's first agent step; N: off (weight 0) before its N-th agent step, for
-    example through a league's generation 0 (``ego_steps``), so that the first snapshot is the
-    start fine-tuned by its rewards alone and the teacher shapes only the later generations."""
+    """0: the weight stays constant; N: it falls linearly to 0 at the learner's N-th agent step."""
     batch_size: int = 512
     """Labelled states drawn (uniformly, seeded) for the loss in each PPO minibatch."""
     teacher: str | None = None
@@ -134,10 +129,6 @@ class CloningConfig:
     def __post_init__(self) -> None:
         _require(self.weight >= 0, "weight", f"must be >= 0, got {self.weight}")
         _require(self.decay_steps >= 0, "decay_steps", f"must be >= 0, got {self.decay_steps}")
-        _require(self.start_steps >= 0, "start_steps", f"must be >= 0, got {self.start_steps}")
-        _require(self.decay_steps == 0 or self.decay_steps > self.start_steps, "decay_steps",
-                 f"must be 0 or above start_steps ({self.start_steps}), got {self.decay_steps}: "
-                 "the weight would reach 0 before the loss starts")
         _require(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
         check_action_weights(self.action_weights, "action_weights")
 
@@ -367,11 +358,8 @@ class CloningLoss:
         return sum(len(a) for a in self._actions)
 
     def weight_at(self, step: int) -> float:
-        """The loss's weight at the learner's agent step ``step``: 0 before ``start_steps``, then
-        constant, or on the line from ``weight`` at step 0 to 0 at ``decay_steps``."""
+        """The loss's weight at the learner's agent step ``step`` (constant, or linear to 0)."""
         c = self.config
-        if step < c.start_steps:
-            return 0.0
         if c.decay_steps == 0:
             return c.weight
         return c.weight * max(0.0, 1.0 - step / c.decay_steps)

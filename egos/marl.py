@@ -249,7 +249,6 @@ class SharedPPO(PPO):
         self.update_threads = update_threads
         self.critic_warmup_steps = critic_warmup_steps
         self.steps_before = steps_before
-        self._steps_at_last_update = steps_before  # where the next update's rollout began
         self.cloning = None
         self.workers = workers
         self._rollout_workers = None
@@ -284,15 +283,11 @@ class SharedPPO(PPO):
         clip_range = self.clip_range(self._current_progress_remaining)
         clip_range_vf = None if self.clip_range_vf is None else self.clip_range_vf(self._current_progress_remaining)
         critic_only = self.in_critic_warmup()
-        # the cloning schedule reads the step at which this rollout began, so that a loss switched on
-        # at a league generation's boundary (start_steps = ego_steps) is off for every update of
-        # generation 0, whose last rollout overshoots the boundary
-        rollout_began, self._steps_at_last_update = self._steps_at_last_update, self.learner_steps
         cloning_weight = 0.0
         if self.cloning is not None:  # before get() shuffles the buffer; the workers' labels if they made them
             labels = self._rollout_workers.labels if self._rollout_workers is not None else None
             self.cloning.add_rollout(self.rollout_buffer.observations, labels=labels)
-            cloning_weight = 0.0 if critic_only else self.cloning.weight_at(rollout_began)
+            cloning_weight = 0.0 if critic_only else self.cloning.weight_at(self.learner_steps)
         logs: dict[str, list[float]] = {k: [] for k in ("entropy_loss", "policy_gradient_loss", "value_loss",
                                                         "approx_kl", "clip_fraction", "cloning_loss")}
         continue_training = True

@@ -282,14 +282,6 @@ def test_the_cloning_weight_follows_its_schedule_and_the_loss_is_a_weighted_mean
     assert [constant.weight_at(s) for s in (0, 10**6)] == [2.0, 2.0]
     decaying = CloningLoss(CloningConfig(weight=2.0, decay_steps=100), demos)
     assert [decaying.weight_at(s) for s in (0, 25, 100, 200)] == [2.0, 1.5, 0.0, 0.0]
-    late = CloningLoss(CloningConfig(weight=2.0, start_steps=50), demos)  # off through a first phase
-    assert [late.weight_at(s) for s in (0, 49, 50, 10**6)] == [0.0, 0.0, 2.0, 2.0]
-    late_decaying = CloningLoss(CloningConfig(weight=2.0, start_steps=50, decay_steps=100), demos)
-    assert [late_decaying.weight_at(s) for s in (49, 50, 75, 100)] == [0.0, 1.0, 0.5, 0.0]
-    with pytest.raises(ConfigError, match="learner.cloning.decay_steps: must be 0 or above start_steps"):
-        load_config(None, {"learner.cloning.start_steps": 100, "learner.cloning.decay_steps": 100})
-    with pytest.raises(ConfigError, match="learner.cloning.start_steps: must be >= 0"):
-        load_config(None, {"learner.cloning.start_steps": -1})
     log_prob, labels = th.log(th.tensor([0.5, 0.25, 0.125])), th.tensor([0, 1, 2])
     loss = weighted_cross_entropy(log_prob, labels, th.tensor([1.0, 2.0, 5.0]))
     assert th.isclose(loss, -(log_prob * th.tensor([1.0, 2.0, 5.0])).sum() / 8.0)
@@ -543,25 +535,3 @@ def test_the_committed_warm_start_and_fine_tune_recipe_trains(tmp_path):
     assert any(not th.equal(start[k], final[k]) for k in start if k.startswith("action_net."))
     logs = list((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
     assert logs
-
-
-def test_a_cloning_loss_that_starts_at_a_phase_boundary_is_off_for_every_update_before_it(make_env):
-    """start_steps at a league generation's boundary: the first phase's last rollout overshoots
-    the boundary (SB3 finishes the rollout), and its update still trains without the loss; the
-    next phase, whose clock starts at the boundary (steps_before), trains with it."""
-    from egos.policies import make_policy
-
-    env = make_env(observation=OBSERVATION)
-    teacher = make_policy("cam_trusting@D", env, np.random.default_rng(0))
-    config = config_from_dict(LearnerConfig, {"ppo": {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
-                                               "cloning": {"weight": 1.0, "teacher": "cam_trusting@D",
-                                                           "start_steps": 100}})
-    calls = []
-    for steps_before in (0, 100):
-        model = make_learner(config, env, seed=0, layout=env.layout.describe(), teacher=teacher,
-                             steps_before=steps_before)
-        loss = model.cloning.loss
-        model.cloning.loss = lambda policy, loss=loss: calls.append(steps_before) or loss(policy)
-        model.learn(total_timesteps=100)
-        assert model.num_timesteps > 100  # the overshoot the schedule must not count
-    assert calls and set(calls) == {100}
