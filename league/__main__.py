@@ -4,7 +4,7 @@
     python -m league train --resume RUN_DIR
     python -m league pit --ego CKPT|scripted:NAME --attacker CKPT|scripted:NAME --episodes N [--sigma S]
                          [--split test|tune] [--offset 0] [--results runs/pit/records]
-    python -m league exploit --ego CKPT|scripted:NAME [--config configs/exploit.json] [--steps N] [--episodes N]
+    python -m league exploit --ego CKPT|scripted:NAME [--config configs/exploit.json] [--steps N] [--episodes N] [--best-responses K]
                              [--seed S] [--run-dir DIR] [--workers 2]
     python -m league control --config configs/league_medium.json --traffic honest|scripted [--seed S]
                              [--run-dir DIR] [--workers 2]
@@ -129,12 +129,14 @@ def _exploit(args) -> dict:
     from league.rollouts import open_pool
 
     config = load_exploit_config(args.config, {"attacker_steps": args.steps, "episodes": args.episodes,
-                                               "seed": args.seed, "split": args.split, "runtime.workers": args.workers})
+                                               "seed": args.seed, "best_responses": args.best_responses,
+                                               "split": args.split, "runtime.workers": args.workers})
     run_dir = Path(args.run_dir) if args.run_dir else Path(args.out) / f"exploit-{time.strftime('%Y%m%d-%H%M%S')}"
     with open_pool(config) as pool:
         summary = exploitability(args.ego, config, run_dir, pool=pool)
     print(summary_text(summary))
-    print(f"run folder: {run_dir.resolve()}  (exploit.json, records/, attacker/)")
+    print(f"run folder: {run_dir.resolve()}  (exploit.json, records/, the attacker checkpoint"
+          f"{'s attacker@s<seed>/' if config.best_responses > 1 else ' attacker/'})")
     return summary
 
 
@@ -203,7 +205,9 @@ def main(argv: list[str] | None = None) -> None:
     exploit.add_argument("--config", help="JSON file of ExploitConfig fields (configs/exploit.json)")
     exploit.add_argument("--steps", type=int, help="the attacker's budget [agent steps] (attacker_steps)")
     exploit.add_argument("--episodes", type=int, help="evaluation episodes")
-    exploit.add_argument("--seed", type=int)
+    exploit.add_argument("--seed", type=int, help="the (first) best response's training seed")
+    exploit.add_argument("--best-responses", type=int,
+                         help="train this many (seeds --seed, --seed + 1, ...) and report their mean attack success")
     exploit.add_argument("--split", choices=EVALUATION_SPLITS, help="evaluation seeds (default test)")
     exploit.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
     exploit.add_argument("--out", default="runs", help="parent of a new exploit-<time> folder")

@@ -15,9 +15,12 @@ seeds so that every comparison pairs drive by drive. The egos assessed:
 
 For each of them
 
-1. its exploitability (the start, ego@g0, the final ego and the controls): a fresh best-response attacker trained against it alone with the same
-   budget for every ego (``league.exploit``, the config's ``attacker_steps``), on the same seeds
-   as one scripted active-evident adversary and the interceptor (``RUN_DIR/assessment/exploit-<ego>``);
+1. its exploitability (ego@g0, the final ego and the controls, the ones issue 19 compares): fresh
+   best-response attackers trained against it alone with the same budget for every ego
+   (``league.exploit``: the config's ``attacker_steps``, and with ``best_responses`` > 1 the mean
+   of that many, the comparisons between egos then pooled too, ``league.exploit.pooled_difference``),
+   on the same seeds as one scripted active-evident adversary and the interceptor
+   (``RUN_DIR/assessment/exploit-<ego>``);
 2. each scripted adversary kind of the league at its ``scripted_sigma``;
 3. honest traffic (``scripted:none``).
 
@@ -43,7 +46,7 @@ from arena.records import read_records, write_records
 from arena.splits import split_seeds
 from arena.stats import paired_difference, rate_interval
 from egos.checkpoint import read_meta
-from league.exploit import ExploitConfig, exploitability
+from league.exploit import ExploitConfig, best_response_names, exploitability, pooled_difference, pooled_success
 from league.matches import LEAGUE_COLUMNS, match_base_env, part_name
 from league.players import HONEST
 from league.rollouts import play_jobs
@@ -85,9 +88,11 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
                                       "exploit": dataclasses.asdict(config)}, default=list))
     if (out / "config.json").is_file():  # resuming: the records there must have been made the same way
         before = json.loads((out / "config.json").read_text())
-        for field in sorted(set(before["exploit"]) | set(settings["exploit"])):
-            if field != "runtime" and before["exploit"].get(field) != settings["exploit"].get(field):
-                raise ValueError(f"{field}: {out} was made with {before['exploit'].get(field)!r}, not "
+        defaults = json.loads(json.dumps(dataclasses.asdict(ExploitConfig()), default=list))
+        before = {**defaults, **before["exploit"]}  # a field added since then had its default
+        for field in sorted(set(before) | set(settings["exploit"])):
+            if field != "runtime" and before.get(field) != settings["exploit"].get(field):
+                raise ValueError(f"{field}: {out} was made with {before.get(field)!r}, not "
                                  f"{settings['exploit'].get(field)!r}; assess again with the same config or move it away")
     (out / "config.json").write_text(json.dumps(settings, indent=2))
     seeds = split_seeds(config.split, config.episodes, config.offset)
@@ -117,8 +122,8 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
                 write_records(rows, records, part=_part(ego, opponent), extra_columns=LEAGUE_COLUMNS)
     final = f"ego@g{league['generations'] - 1}"
     for name, path in egos.items():
-        if name.startswith("ego@g") and name not in ("ego@g0", final):
-            continue  # the snapshots in between: scripted kinds and honest traffic only
+        if name == "start" or (name.startswith("ego@g") and name not in ("ego@g0", final)):
+            continue  # the start and the snapshots in between: scripted kinds and honest traffic only
         folder = out / f"exploit-{name.replace('@', '_')}"
         if not (folder / "exploit.json").is_file():
             exploitability(str(path), config, folder, pool=pool)
@@ -189,13 +194,41 @@ def _paired(records, a: tuple[str, str], b: tuple[str, str], outcome: str | None
                              [s for s, _ in shared])
 
 
+def _best_responses(records, ego: str) -> list[str]:
+    """The records names of ``ego``'s best responses: ``exploit-best_response``, or
+    ``exploit-best_response@s<seed>`` for each of a pooled measurement."""
+    return best_response_names(set(records.attacker[records.policy == ego]), prefix="exploit-")
+
+
+def _exploitability(records, ego: str) -> dict | None:
+    """``ego``'s exploitability: its best response's rate, or the mean of several (with the
+    crossed bootstrap's interval, ``league.exploit.pooled_success``, and each one's rate)."""
+    names = _best_responses(records, ego)
+    if len(names) <= 1:
+        return _rate(records, ego, names[0]) if names else None
+    figure = pooled_success(records[records.policy == ego], names)
+    return {"rate": figure["attack_success"], "low": figure["low"], "high": figure["high"],
+            "drives": figure["drives"], "best_responses": figure["best_responses"]}
+
+
+def _paired_attackers(records, a: tuple[str, list[str]], b: tuple[str, list[str]]) -> dict | None:
+    """Attack success of ego A's attackers minus ego B's, each side ``(ego, [attackers])``: drive
+    by drive for one attacker a side (:func:`_paired`), else pooled (``league.exploit.pooled_difference``)."""
+    (ego_a, names_a), (ego_b, names_b) = a, b
+    if not names_a or not names_b:
+        return None
+    if len(names_a) == len(names_b) == 1:
+        return _paired(records, (ego_a, names_a[0]), (ego_b, names_b[0]))
+    return pooled_difference(records[records.policy == ego_a], names_a, records[records.policy == ego_b], names_b)
+
+
 def summarize(records, *, egos: list[str], final: str, attackers: list[str], sigma: float, split: str,
               seeds: list[int], attacker_steps: int) -> dict:
     """The assessment's figures and issue 19's acceptance checks, from the assessment's records."""
     kinds = sorted(a for a in set(records.attacker) if a.startswith("scripted:") and a != HONEST)
     per_ego = {}
     for ego in egos:
-        per_ego[ego] = {"exploitability": _rate(records, ego, "exploit-best_response"),
+        per_ego[ego] = {"exploitability": _exploitability(records, ego),
                         "one_active_evident": _rate(records, ego, f"exploit-{ONE_ADVERSARY}"),
                         "interceptor": _rate(records, ego, "exploit-scripted:interceptor"),
                         "honest_success": _rate(records, ego, HONEST, outcome="success"),
@@ -204,13 +237,15 @@ def summarize(records, *, egos: list[str], final: str, attackers: list[str], sig
     learned = {a: _rate(records, "ego@g0", a) for a in attackers}
     learned["best_response"] = per_ego["ego@g0"]["exploitability"]
     strongest = max((a for a in learned if learned[a] is not None), key=lambda a: learned[a]["rate"])
-    strongest_key = ("ego@g0", "exploit-best_response" if strongest == "best_response" else strongest)
+    strongest_attackers = _best_responses(records, "ego@g0") if strongest == "best_response" else [strongest]
     summary = {"split": split, "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "scripted_sigma": sigma,
                "best_response_steps": attacker_steps, "egos": per_ego, "learned_attackers_vs_ego@g0": learned,
                "strongest_learned_attacker": strongest, "paired": {}, "checks": {}}
+    if len(_best_responses(records, "ego@g0")) > 1:  # a pooled measurement (old single-run summaries unchanged)
+        summary["best_responses"] = len(_best_responses(records, "ego@g0"))
     paired = summary["paired"]
-    paired["strongest_minus_one_active_evident"] = _paired(records, strongest_key,
-                                                           ("ego@g0", f"exploit-{ONE_ADVERSARY}"))
+    paired["strongest_minus_one_active_evident"] = _paired_attackers(records, ("ego@g0", strongest_attackers),
+                                                                     ("ego@g0", [f"exploit-{ONE_ADVERSARY}"]))
     checks = summary["checks"]
     s, one = learned[strongest], per_ego["ego@g0"]["one_active_evident"]
     d = paired["strongest_minus_one_active_evident"]
@@ -222,7 +257,8 @@ def summarize(records, *, egos: list[str], final: str, attackers: list[str], sig
         if base not in per_ego:
             continue
         paired[f"final_minus_{base}"] = {
-            "exploitability": _paired(records, (final, "exploit-best_response"), (base, "exploit-best_response")),
+            "exploitability": _paired_attackers(records, (final, _best_responses(records, final)),
+                                                (base, _best_responses(records, base))),
             "honest_success": _paired(records, (final, HONEST), (base, HONEST), outcome="success"),
             "honest_collision": _paired(records, (final, HONEST), (base, HONEST), outcome="collision"),
             **{f"collision_vs_{k.split(':')[1]}": _paired(records, (final, k), (base, k), outcome="collision")
@@ -251,13 +287,21 @@ def _diff(figure: dict | None) -> str:
     return "–" if figure is None else f"{figure['difference']:+.3f} [{figure['low']:+.3f}, {figure['high']:+.3f}]"
 
 
+def _exploitability_words(summary: dict) -> str:
+    pooled = summary.get("best_responses", 1)
+    if pooled == 1:
+        return "a best response"
+    return (f"the mean attack success of {pooled} best responses (training seeds apart; the interval, a crossed "
+            f"bootstrap, carries their spread as well as the episodes'), each")
+
+
 def assessment_lines(summary: dict) -> list[str]:
     """The assessment as Markdown tables (what ``league assess`` prints and ``league report`` shows)."""
     egos = summary["egos"]
     columns = list(next(iter(egos.values()))) if egos else []
     lines = [f"{summary['episodes']} episodes per cell on the **{summary['split']}** split (seeds "
              f"{summary['seeds'][0]}-{summary['seeds'][1]}), every ego on the same seeds; rates of ego drives with "
-             f"95 % intervals clustered by episode. Exploitability: a best response trained for "
+             f"95 % intervals clustered by episode. Exploitability: {_exploitability_words(summary)} trained for "
              f"{summary['best_response_steps']:,} agent steps against that ego alone; scripted kinds at sigma "
              f"{summary['scripted_sigma']:g}; one_active_evident: exactly one scripted adversary.", "",
              "| ego | " + " | ".join(columns) + " |", "|---" * (1 + len(columns)) + "|"]

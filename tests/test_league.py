@@ -306,10 +306,106 @@ def test_exploit_trains_a_best_response_and_pairs_it_with_the_scripted_baselines
     assert len(read_records(tmp_path / "pit")) == 2
 
 
+def test_a_pooled_exploit_run_trains_each_best_response_once_and_reports_their_mean(tiny_run, tmp_path, capsys):
+    """best_responses 2: two attackers with seeds 0 and 1, each driven on the same seeds; the
+    exploitability is their mean, its paired difference to a baseline the mean's; resumed, no best
+    response trains again and a lost records part is replayed to the same drives."""
+    run_dir = tmp_path / "pooled"
+    config = tmp_path / "exploit.json"
+    config.write_text(json.dumps({"best_responses": 2, "runtime": {"workers": 0}, "baselines": ["active_evident"],
+                                  "attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}}))
+    args = ["exploit", "--ego", str(tiny_run / "checkpoints" / "ego@g0"), "--config", str(config),
+            "--steps", "128", "--episodes", "3", "--split", "tune", "--run-dir", str(run_dir)]
+    league_main(args)
+    assert "the mean of 2 best responses" in capsys.readouterr().out
+    summary = json.loads((run_dir / "exploit.json").read_text())
+    records = read_records(run_dir / "records")
+    assert set(records.attacker) == {"best_response@s0", "best_response@s1", "scripted:active_evident"}
+    for seed in (0, 1):
+        meta = json.loads((run_dir / f"attacker@s{seed}" / "meta.json").read_text())
+        assert meta["name"] == f"best_response@s{seed}" and meta["config"]["best_responses"] == 2
+    rates = [records[records.attacker == f"best_response@s{s}"].attack_success.mean() for s in (0, 1)]
+    pooled = summary["attackers"]["best_response"]
+    assert pooled["attack_success"] == pytest.approx(np.mean(rates)) and pooled["low"] <= pooled["attack_success"] <= pooled["high"]
+    assert pooled["best_responses"] == {f"best_response@s{s}": pytest.approx(r) for s, r in zip((0, 1), rates)}
+    baseline = records[records.attacker == "scripted:active_evident"].attack_success.mean()
+    paired = summary["paired_learned_minus"]["scripted:active_evident"]
+    assert paired["difference"] == pytest.approx(np.mean(rates) - baseline) and "mcnemar_p" not in paired
+    weights = [(run_dir / f"attacker@s{s}" / "weights.safetensors").stat().st_mtime_ns for s in (0, 1)]
+    (run_dir / "records" / "part-best_response_s1.parquet").unlink()
+    league_main(args)
+    assert [(run_dir / f"attacker@s{s}" / "weights.safetensors").stat().st_mtime_ns for s in (0, 1)] == weights
+    again = json.loads((run_dir / "exploit.json").read_text())
+    assert again["attackers"] == summary["attackers"] and again["train_s"] < 1.0
+
+
+def _synthetic_records(rates: dict[tuple[str, str], float], episodes: int = 40):
+    """Two ego drives per episode for each (policy, attacker): the first round(rate * drives) drives
+    are attack successes (and collisions), the rest successes."""
+    import pandas as pd
+
+    rows = []
+    for (policy, attacker), rate in rates.items():
+        hits = round(rate * 2 * episodes)
+        for i in range(2 * episodes):
+            rows.append(dict(policy=policy, attacker=attacker, seed=100_000 + i // 2, agent=f"ego_{i % 2}",
+                             attack_success=i < hits, outcome="collision" if i < hits else "success"))
+    return pd.DataFrame(rows)
+
+
+def test_pooled_figures_are_means_over_best_responses_with_their_spread_in_the_interval():
+    from arena.stats import paired_difference
+    from league.exploit import pooled_difference, pooled_success
+
+    spread = _synthetic_records({("e", "best_response@s0"): 0.1, ("e", "best_response@s1"): 0.3})
+    level = _synthetic_records({("e", "best_response@s0"): 0.2, ("e", "best_response@s1"): 0.2})
+    wide, narrow = (pooled_success(r, ["best_response@s0", "best_response@s1"]) for r in (spread, level))
+    assert wide["attack_success"] == pytest.approx(0.2) == narrow["attack_success"]
+    assert wide["best_responses"] == {"best_response@s0": pytest.approx(0.1), "best_response@s1": pytest.approx(0.3)}
+    assert wide["high"] - wide["low"] > narrow["high"] - narrow["low"]
+    one = _synthetic_records({("b", "scripted:active_evident"): 0.05})
+    several = pooled_difference(spread, ["best_response@s0", "best_response@s1"], one, ["scripted:active_evident"])
+    assert several["difference"] == pytest.approx(0.15) and several["low"] <= 0.15 <= several["high"]
+    single = pooled_difference(spread, ["best_response@s0"], one, ["scripted:active_evident"])
+    expected = paired_difference([True] * 8 + [False] * 72, [True] * 4 + [False] * 76, [100_000 + i // 2 for i in range(80)])
+    assert single == expected  # one a side: drive by drive, McNemar's p included
+    three = _synthetic_records({("c", f"best_response@s{s}"): 0.1 for s in range(3)})
+    with pytest.raises(ValueError, match="2 best responses against 3"):
+        pooled_difference(spread, ["best_response@s0", "best_response@s1"], three,
+                          [f"best_response@s{s}" for s in range(3)])
+
+
+def test_summarize_pools_the_best_responses_of_every_ego_and_checks_against_the_means():
+    """An assessment with two best responses per ego: exploitability is their mean, the checks
+    compare the means, the floor's strongest attacker may be the pooled best response."""
+    from league.assess import CONTROL_HONEST, CONTROL_SCRIPTED, summarize
+
+    rates = {}
+    for ego, (first, second) in {"ego@g0": (0.20, 0.30), "ego@g1": (0.05, 0.15),
+                                 CONTROL_HONEST: (0.10, 0.40), CONTROL_SCRIPTED: (0.10, 0.20)}.items():
+        rates[ego, "exploit-best_response@s0"], rates[ego, "exploit-best_response@s1"] = first, second
+        rates[ego, "exploit-scripted:active_evident"] = 0.05
+        rates[ego, "scripted:none"], rates[ego, "scripted:active_evident"] = 0.0, 0.1
+    rates["ego@g0", "attacker@g0"] = 0.12
+    records = _synthetic_records(rates)
+    summary = summarize(records, egos=["ego@g0", "ego@g1", CONTROL_HONEST, CONTROL_SCRIPTED], final="ego@g1",
+                        attackers=["attacker@g0"], sigma=0.3, split="tune", seeds=[100_000, 100_039],
+                        attacker_steps=128)
+    assert summary["best_responses"] == 2
+    assert summary["egos"]["ego@g1"]["exploitability"]["rate"] == pytest.approx(0.10)
+    assert summary["egos"][CONTROL_HONEST]["exploitability"]["rate"] == pytest.approx(0.25)
+    assert summary["checks"]["exploitability_at_most_half_of_control_honest"]  # the means: 0.10 against half of 0.25
+    assert summary["strongest_learned_attacker"] == "best_response"
+    assert summary["paired"]["strongest_minus_one_active_evident"]["difference"] == pytest.approx(0.20)
+    assert summary["paired"]["final_minus_control_honest"]["exploitability"]["difference"] == pytest.approx(-0.15)
+    assert summary["checks"]["attackers_learn"]
+
+
 def test_exploit_config_names_bad_fields(capsys):
     from league.exploit import load_exploit_config
 
     for overrides, message in (({"attacker_steps": 0}, "attacker_steps"), ({"split": "train"}, "split"),
+                               ({"best_responses": 0}, "best_responses"),
                                ({"attackers.count": 1}, "attackers.count"), ({"baseline_sigma": 0}, "baseline_sigma"),
                                ({"attacker_learner.algorithm": "dqn"}, "attacker_learner.algorithm")):
         with pytest.raises(ConfigError, match=message):
