@@ -306,6 +306,12 @@ def assessment_lines(summary: dict) -> list[str]:
              f"{summary['scripted_sigma']:g}; one_active_evident: exactly one scripted adversary.", "",
              "| ego | " + " | ".join(columns) + " |", "|---" * (1 + len(columns)) + "|"]
     lines += [f"| {ego} | " + " | ".join(_cell(figures[c]) for c in columns) + " |" for ego, figures in egos.items()]
+    pooled = {ego: f["exploitability"]["best_responses"] for ego, f in egos.items()
+              if f.get("exploitability") and "best_responses" in f["exploitability"]}
+    if pooled:
+        lines += ["", "Each best response alone (their mean is the exploitability above):", ""]
+        lines += [f"- {ego}: " + ", ".join(f"{name.removeprefix('exploit-')} {rate:.4f}" for name, rate in runs.items())
+                  for ego, runs in pooled.items()]
     lines += ["", "Learned attackers against ego@g0 (attack success):", "",
               "| attacker | attack success |", "|---|---|"]
     lines += [f"| {a} | {_cell(f)} |" for a, f in summary["learned_attackers_vs_ego@g0"].items()]

@@ -378,7 +378,7 @@ def test_pooled_figures_are_means_over_best_responses_with_their_spread_in_the_i
 def test_summarize_pools_the_best_responses_of_every_ego_and_checks_against_the_means():
     """An assessment with two best responses per ego: exploitability is their mean, the checks
     compare the means, the floor's strongest attacker may be the pooled best response."""
-    from league.assess import CONTROL_HONEST, CONTROL_SCRIPTED, summarize
+    from league.assess import CONTROL_HONEST, CONTROL_SCRIPTED, summarize, summary_text
 
     rates = {}
     for ego, (first, second) in {"ego@g0": (0.20, 0.30), "ego@g1": (0.05, 0.15),
@@ -399,6 +399,9 @@ def test_summarize_pools_the_best_responses_of_every_ego_and_checks_against_the_
     assert summary["paired"]["strongest_minus_one_active_evident"]["difference"] == pytest.approx(0.20)
     assert summary["paired"]["final_minus_control_honest"]["exploitability"]["difference"] == pytest.approx(-0.15)
     assert summary["checks"]["attackers_learn"]
+    text = summary_text(summary)
+    assert "the mean attack success of 2 best responses" in text
+    assert "- control_honest: best_response@s0 0.1000, best_response@s1 0.4000" in text
 
 
 def test_exploit_config_names_bad_fields(capsys):
