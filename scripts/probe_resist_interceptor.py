@@ -3,7 +3,7 @@
     .venv/bin/python scripts/probe_resist_interceptor.py LEARNING_RATE AGENT_STEPS RUN_DIR
     .venv/bin/python -m league pit --ego RUN_DIR/ego --attacker scripted:interceptor --episodes 100 --split tune
 
-Trains ``configs/league_medium.json``'s ego learner (its start, ``zoo/teacher_d_clone``, and its
+Trains ``configs/league_plain.json``'s ego learner (its start, ``zoo/teacher_d_clone``, and its
 PPO settings, the learning rate replaced) in one phase of AGENT_STEPS agent steps with the
 league's own routine (``league.run.train_role``, 2 Ray workers), each episode against
 ``scripted:interceptor`` (0.8) or honest traffic (0.2), training seed 7. Not a product command:
@@ -23,7 +23,7 @@ from league.run import train_role
 
 
 def main(learning_rate: float, steps: int, run_dir: Path) -> None:
-    config = load_league_config("configs/league_medium.json", {"ego_learner.ppo.learning_rate": learning_rate})
+    config = load_league_config("configs/league_plain.json", {"ego_learner.ppo.learning_rate": learning_rate})
     with open_pool(config) as pool:
         train_role("ego", config.ego_learner, Opponents(("scripted:interceptor", "scripted:none"), (0.8, 0.2)), steps,
                    seed=7, base_env=config.env, scripted_sigma=config.scripted_sigma, runtime=config.runtime,

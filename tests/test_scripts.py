@@ -22,7 +22,7 @@ def test_false_alarms_counts_every_ego_drive_and_refuses_an_observation_without_
     assert set(result["flagged_cams"]) == {"egos", "others"} and min(result["flagged_cams"].values()) >= 0
     # no sender lies at sigma 0, and since the egos' speedDev 0 no honest sender fails a check (L17)
     assert result["flagged_drives"] == result["flagged_decisions"] == sum(result["flagged_cams"].values()) == 0
-    plain = json.loads((ROOT / "configs" / "league_medium.json").read_text())
+    plain = json.loads((ROOT / "configs" / "league_plain.json").read_text())
     (tmp_path / "plain.json").write_text(json.dumps(plain))
     with pytest.raises(SystemExit, match="no suspicion field"):
         suspicion_false_alarms.main(["--config", str(tmp_path / "plain.json"), "--episodes", "1"])
