@@ -212,13 +212,11 @@ def _exploitability(records, ego: str) -> dict | None:
 
 
 def _paired_attackers(records, a: tuple[str, list[str]], b: tuple[str, list[str]]) -> dict | None:
-    """Attack success of ego A's attackers minus ego B's, each side ``(ego, [attackers])``: drive
-    by drive for one attacker a side (:func:`_paired`), else pooled (``league.exploit.pooled_difference``)."""
+    """Attack success of ego A's attackers minus ego B's, each side ``(ego, [attackers])``
+    (``league.exploit.pooled_difference``: drive by drive for one attacker a side, else pooled)."""
     (ego_a, names_a), (ego_b, names_b) = a, b
     if not names_a or not names_b:
         return None
-    if len(names_a) == len(names_b) == 1:
-        return _paired(records, (ego_a, names_a[0]), (ego_b, names_b[0]))
     return pooled_difference(records[records.policy == ego_a], names_a, records[records.policy == ego_b], names_b)
 
 
@@ -237,12 +235,13 @@ def summarize(records, *, egos: list[str], final: str, attackers: list[str], sig
     learned = {a: _rate(records, "ego@g0", a) for a in attackers}
     learned["best_response"] = per_ego["ego@g0"]["exploitability"]
     strongest = max((a for a in learned if learned[a] is not None), key=lambda a: learned[a]["rate"])
-    strongest_attackers = _best_responses(records, "ego@g0") if strongest == "best_response" else [strongest]
+    g0_best_responses = _best_responses(records, "ego@g0")
+    strongest_attackers = g0_best_responses if strongest == "best_response" else [strongest]
     summary = {"split": split, "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "scripted_sigma": sigma,
                "best_response_steps": attacker_steps, "egos": per_ego, "learned_attackers_vs_ego@g0": learned,
                "strongest_learned_attacker": strongest, "paired": {}, "checks": {}}
-    if len(_best_responses(records, "ego@g0")) > 1:  # a pooled measurement (old single-run summaries unchanged)
-        summary["best_responses"] = len(_best_responses(records, "ego@g0"))
+    if len(g0_best_responses) > 1:  # a pooled measurement (old single-run summaries unchanged)
+        summary["best_responses"] = len(g0_best_responses)
     paired = summary["paired"]
     paired["strongest_minus_one_active_evident"] = _paired_attackers(records, ("ego@g0", strongest_attackers),
                                                                      ("ego@g0", [f"exploit-{ONE_ADVERSARY}"]))
