@@ -9,7 +9,7 @@
     python -m league control --config configs/league_medium.json --traffic honest|scripted [--seed S]
                              [--run-dir DIR] [--workers 2]
     python -m league assess RUN_DIR --control-honest DIR --control-scripted DIR [--config configs/exploit.json]
-                            [--workers 2]
+                            [--reuse OTHER_RUN/assessment] [--workers 2]
     python -m league clone-rule [--config configs/attacker_warm_start.json] [--seed S] [--out runs | --run-dir DIR]
     python -m league status RUN_DIR
     python -m league report RUN_DIR
@@ -163,7 +163,7 @@ def _assess(args) -> dict:
     for name, path in controls.items():
         check_spec(path, "ego")
     with open_pool(config) as pool:
-        summary = assess(args.run_dir, controls, config, pool=pool)
+        summary = assess(args.run_dir, controls, config, pool=pool, reuse=args.reuse)
     print(summary_text(summary))
     print(f"assessment: {(Path(args.run_dir) / 'assessment').resolve()}  (assessment.json, records/)")
     return summary
@@ -219,6 +219,9 @@ def main(argv: list[str] | None = None) -> None:
     assess_cmd.add_argument("--config", help="ExploitConfig JSON: best-response budget, episodes, split "
                                              "(configs/exploit.json)")
     assess_cmd.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")
+    assess_cmd.add_argument("--reuse", metavar="ASSESSMENT_DIR",
+                            help="an earlier assessment (OTHER_RUN/assessment) made with the same config: its "
+                                 "measurements of checkpoints with the same weights are copied, not made again")
     clone_rule = commands.add_parser("clone-rule", help="clone the interceptor rule into the learned attacker's body")
     clone_rule.add_argument("--config", help="JSON file of RuleCloneConfig fields (configs/attacker_warm_start.json)")
     clone_rule.add_argument("--seed", type=int)

@@ -31,12 +31,24 @@ Every drive goes to ``RUN_DIR/assessment/records`` (column ``policy``: the asses
 those records alone (:func:`summarize`), to ``RUN_DIR/assessment/assessment.json``, which
 ``league report`` shows. Killed, it resumes: an exploit run with its ``exploit.json`` and a
 match with its records part are not redone; resuming with another exploit config (episodes,
-split, budget, ...) is refused, so two assessments' records never mix.
+split, budget, ...) or with an ego or attacker checkpoint whose weights differ from the one the
+records were made with is refused, so two assessments' records never mix.
+
+A probe that changes only the later generations of a league (its attacker phases, its
+matchmaking) leaves ego@g0 and the controls as they were, and measuring them again costs most of
+an assessment. ``reuse`` (``--reuse OTHER_RUN/assessment``) takes those measurements from an
+earlier assessment instead: every ego whose checkpoint has the same weights hash there (from that
+assessment's ``config.json``, or for older ones the checkpoints it names or its run's own
+snapshots) gets its match records and its best responses copied, every league attacker snapshot
+with the same hash its match against ego@g0; the exploit config must be the same. The same seeds
+and checkpoints give the same drives bit for bit (``tests/test_determinism.py``), so a reused
+record is the record the match would make. ``config.json`` says what was reused and from where.
 """
 from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 from tqdm import tqdm
@@ -75,25 +87,29 @@ def assessed_egos(run_dir: Path, config: dict, controls: dict[str, str | Path]) 
     return egos
 
 
-def assess(run_dir: str | Path, controls: dict[str, str | Path], config: ExploitConfig, pool=None) -> dict:
-    """Run the assessment of the league in ``run_dir`` (see the module docstring); returns the summary."""
+def assess(run_dir: str | Path, controls: dict[str, str | Path], config: ExploitConfig, pool=None,
+           reuse: str | Path | None = None) -> dict:
+    """Run the assessment of the league in ``run_dir`` (see the module docstring); returns the
+    summary. ``reuse``: an earlier assessment folder whose measurements of the same checkpoints
+    are copied instead of made again (into a new assessment only; a resumed one keeps its own)."""
     run_dir = Path(run_dir)
     league = json.loads((run_dir / "config.json").read_text())
     out = run_dir / "assessment"
     records = out / "records"
     egos = assessed_egos(run_dir, league, controls)
     require_same_attacker_body(league, config)
-    out.mkdir(parents=True, exist_ok=True)
+    attackers = sorted((run_dir / "checkpoints").glob("attacker@g*"), key=lambda p: int(p.name.split("@g")[1]))
     settings = json.loads(json.dumps({"egos": {k: str(v) for k, v in egos.items()},
+                                      "weights": {k: read_meta(v)["weights_sha256"] for k, v in egos.items()},
+                                      "attacker_weights": {p.name: read_meta(p)["weights_sha256"] for p in attackers},
                                       "exploit": dataclasses.asdict(config)}, default=list))
     if (out / "config.json").is_file():  # resuming: the records there must have been made the same way
         before = json.loads((out / "config.json").read_text())
-        defaults = json.loads(json.dumps(dataclasses.asdict(ExploitConfig()), default=list))
-        before = {**defaults, **before["exploit"]}  # a field added since then had its default
-        for field in sorted(set(before) | set(settings["exploit"])):
-            if field != "runtime" and before.get(field) != settings["exploit"].get(field):
-                raise ValueError(f"{field}: {out} was made with {before.get(field)!r}, not "
-                                 f"{settings['exploit'].get(field)!r}; assess again with the same config or move it away")
+        require_same_measurements(before, settings, out)
+        settings["reused"] = before.get("reused")
+    elif reuse is not None:  # a fresh folder only: a resumed one keeps what it has
+        settings["reused"] = reuse_measurements(Path(reuse), out, settings)
+    out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(settings, indent=2))
     seeds = split_seeds(config.split, config.episodes, config.offset)
     sigma = league["scripted_sigma"]
@@ -105,7 +121,6 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
             jobs.append((name, opponent, dict(ego_spec=str(path), attacker_spec=spec, seeds=seeds,
                                               base_env=match_base_env(str(path)), scripted_sigma=sigma,
                                               ego_name=name, attacker_name=opponent, run="assess")))
-    attackers = sorted((run_dir / "checkpoints").glob("attacker@g*"), key=lambda p: int(p.name.split("@g")[1]))
     for path in attackers:
         ego = egos["ego@g0"]
         jobs.append(("ego@g0", path.name, dict(ego_spec=str(ego), attacker_spec=str(path.resolve()), seeds=seeds,
@@ -135,6 +150,68 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
                   sigma=sigma, split=config.split, seeds=[int(s) for s in seeds], attacker_steps=config.attacker_steps)
     (out / "summarize.json").write_text(json.dumps(inputs, indent=2))
     return load_assessment(run_dir)
+
+
+def require_same_measurements(before: dict, now: dict, folder: Path) -> None:
+    """A ValueError unless the records of the assessment whose ``config.json`` is ``before`` were
+    made as ``now`` would make them: the same exploit config (``runtime`` aside; a field added
+    since had its default) and, where both name a checkpoint, the same weights."""
+    defaults = json.loads(json.dumps(dataclasses.asdict(ExploitConfig()), default=list))
+    made = {**defaults, **before["exploit"]}
+    for field in sorted(set(made) | set(now["exploit"])):
+        if field != "runtime" and made.get(field) != now["exploit"].get(field):
+            raise ValueError(f"{field}: {folder} was made with {made.get(field)!r}, not "
+                             f"{now['exploit'].get(field)!r}; assess again with the same config or move it away")
+    for kind in ("weights", "attacker_weights"):
+        for name, digest in now[kind].items():
+            if before.get(kind, {}).get(name, digest) != digest:
+                raise ValueError(f"{name}: {folder} measured a checkpoint with other weights "
+                                 f"({before[kind][name][:12]}..., now {digest[:12]}...); move it away to assess this one")
+
+
+def _known_weights(source: Path, settings: dict, kind: str) -> dict[str, str]:
+    """Name -> weights hash of what the assessment in ``source`` measured: its ``config.json``'s
+    record, else (assessments made before it kept one) the checkpoints it names, else its run's
+    own snapshots (``source/../checkpoints``); a checkpoint found nowhere is left out."""
+    known = dict(settings.get(kind, {}))
+    named = settings.get("egos", {}) if kind == "weights" else {}
+    for folder in [*named.values(), *sorted((source.parent / "checkpoints").glob("*@g*"))]:
+        folder = Path(folder)
+        name = next((n for n, p in named.items() if Path(p) == folder), folder.name)
+        if name not in known and (folder / "meta.json").is_file():
+            known[name] = read_meta(folder)["weights_sha256"]
+    return known
+
+
+def reuse_measurements(source: Path, out: Path, settings: dict) -> dict:
+    """Copy into the new assessment folder ``out`` every measurement of ``source`` (an earlier
+    assessment folder) that this one would make again: the match records and best responses of
+    each ego with the same weights hash, and ego@g0's matches against each league attacker snapshot
+    with the same hash when ego@g0 is the same too. Returns what was reused, for ``config.json``."""
+    if not (source / "config.json").is_file():
+        raise ValueError(f"--reuse: {source} is not an assessment folder (no config.json)")
+    before = json.loads((source / "config.json").read_text())
+    try:
+        require_same_measurements({**before, "weights": {}, "attacker_weights": {}}, settings, source)
+    except ValueError as error:
+        raise ValueError(f"--reuse: {error}".replace("; assess again with the same config or move it away",
+                                                       "; reuse an assessment made with this config")) from None
+    egos = [n for n, d in settings["weights"].items() if _known_weights(source, before, "weights").get(n) == d]
+    attackers = [n for n, d in settings["attacker_weights"].items()
+                 if "ego@g0" in egos and _known_weights(source, before, "attacker_weights").get(n) == d]
+    (out / "records").mkdir(parents=True, exist_ok=True)
+    wanted = {part_name(e, "vs") + "-" for e in egos}
+    for part in sorted((source / "records").glob("part-*.parquet")):
+        name = part.name[len("part-"):]
+        mine = any(name.startswith(prefix) and not name.startswith(part_name("ego@g0", "vs", "attacker@g"))
+                   for prefix in wanted)
+        if mine or name in {f"{_part('ego@g0', a)}.parquet" for a in attackers}:
+            shutil.copy2(part, out / "records" / part.name)
+    for name in egos:
+        folder = source / f"exploit-{name.replace('@', '_')}"
+        if (folder / "exploit.json").is_file():
+            shutil.copytree(folder, out / folder.name)
+    return {"from": str(source.resolve()), "egos": egos, "attackers": attackers}
 
 
 def require_same_attacker_body(league: dict, config: ExploitConfig) -> None:

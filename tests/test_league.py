@@ -496,6 +496,65 @@ def test_assess_measures_every_ego_on_the_same_seeds_and_the_report_shows_it(tin
     assert "episodes: " in capsys.readouterr().err and part.stat().st_mtime_ns == before
 
 
+def test_assess_reuses_an_earlier_assessments_measurements_of_the_same_checkpoints(tiny_run, tiny_controls, tmp_path,
+                                                                                     monkeypatch, capsys):
+    """--reuse copies the records and best responses of every checkpoint with the same weights and
+    plays only the rest; the result equals assessing from scratch; a changed checkpoint is measured
+    again, a resumed folder refuses one whose weights changed, and another exploit config is refused."""
+    import shutil
+
+    import league.assess
+
+    config = tmp_path / "exploit.json"
+    config.write_text(json.dumps({"attacker_steps": 128, "episodes": 2, "split": "tune", "runtime": {"workers": 0},
+                                  "attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}}))
+    controls = ["--control-honest", str(tiny_controls / "honest" / "ego"),
+                "--control-scripted", str(tiny_controls / "scripted" / "ego"), "--config", str(config)]
+
+    def copy_of_run(name):
+        run = tmp_path / name
+        shutil.copytree(tiny_run, run, ignore=shutil.ignore_patterns("assessment*", "report"))
+        return run
+
+    source = copy_of_run("source")
+    league_main(["assess", str(source), *controls])
+    played, trained = [], []
+    play_jobs, exploitability = league.assess.play_jobs, league.assess.exploitability
+    monkeypatch.setattr(league.assess, "play_jobs", lambda jobs, pool, progress=None: (
+        played.extend((j["ego_name"], j["attacker_name"]) for j in jobs), play_jobs(jobs, pool, progress=progress))[1])
+    monkeypatch.setattr(league.assess, "exploitability", lambda ego, *a, **kw: (
+        trained.append(Path(ego).name), exploitability(ego, *a, **kw))[1])
+
+    same = copy_of_run("same")  # every checkpoint as in source: nothing is played or trained
+    league_main(["assess", str(same), *controls, "--reuse", str(source / "assessment")])
+    assert played == [] and trained == []
+    assert json.loads((same / "assessment" / "assessment.json").read_text()) == \
+        json.loads((source / "assessment" / "assessment.json").read_text())
+    reused = json.loads((same / "assessment" / "config.json").read_text())["reused"]
+    assert reused["egos"] == ["ego@g0", "ego@g1", "control_honest", "control_scripted"]
+    assert reused["attackers"] == ["attacker@g0", "attacker@g1"]
+
+    changed = copy_of_run("changed")  # the final ego replaced by ego@g0's weights: it alone is measured again
+    shutil.rmtree(changed / "checkpoints" / "ego@g1")
+    shutil.copytree(changed / "checkpoints" / "ego@g0", changed / "checkpoints" / "ego@g1")
+    league_main(["assess", str(changed), *controls, "--reuse", str(source / "assessment")])
+    assert {ego for ego, _ in played} == {"ego@g1"} and len(played) == 3 and trained == ["ego@g1"]
+    rows = read_records(changed / "assessment" / "records")
+    g0, g1 = (rows[(rows.policy == e) & (rows.attacker == "scripted:active_evident")] for e in ("ego@g0", "ego@g1"))
+    assert g0.outcome.tolist() == g1.outcome.tolist()  # the same weights drive the same drives
+
+    shutil.rmtree(changed / "checkpoints" / "ego@g1")  # resumed on other weights than its records': refused
+    shutil.copytree(tiny_run / "checkpoints" / "ego@g1", changed / "checkpoints" / "ego@g1")
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        league_main(["assess", str(changed), *controls])
+    assert "ego@g1: " in capsys.readouterr().err
+    config.write_text(json.dumps({**json.loads(config.read_text()), "episodes": 3}))
+    with pytest.raises(SystemExit):
+        league_main(["assess", str(copy_of_run("other")), *controls, "--reuse", str(source / "assessment")])
+    assert "--reuse: episodes: " in capsys.readouterr().err
+
+
 def test_train_seed_flag_is_refused_on_resume(tiny_run, capsys):
     """--seed picks a new league's seed; a resumed run keeps the one it started with."""
     with pytest.raises(SystemExit):
