@@ -1,7 +1,7 @@
 """The league's commands.
 
     python -m league train --config configs/league_small.json [--out runs] [--workers 2] [--ray-address ADDR]
-    python -m league train --resume RUN_DIR
+    python -m league train --resume RUN_DIR [--generations G]
     python -m league pit --ego CKPT|scripted:NAME --attacker CKPT|scripted:NAME --episodes N [--sigma S]
                          [--split test|tune] [--offset 0] [--results runs/pit/records]
     python -m league exploit --ego CKPT|scripted:NAME [--config configs/exploit.json] [--steps N] [--episodes N] [--best-responses K]
@@ -64,9 +64,13 @@ def _config_data(args) -> dict:
 def _train(args) -> Path:
     if args.resume and args.seed is not None:
         raise ValueError("--seed: a resumed run keeps the seed it started with")
+    if args.generations is not None and not args.resume:
+        raise ValueError("--generations: extends a run given with --resume; a new run takes generations from its config")
     if args.resume:
         run_dir = Path(args.resume)
         store = LeagueStore(run_dir)  # refuses a directory that is not a run
+        if args.generations is not None:
+            store.extend_generations(args.generations)
         stored = store.config()
         store.close()
         config = config_from_dict(LeagueConfig, _with_runtime(stored, args))
@@ -177,6 +181,8 @@ def main(argv: list[str] | None = None) -> None:
     source = train.add_mutually_exclusive_group(required=True)
     source.add_argument("--config", help="JSON file of LeagueConfig fields (configs/league_small.json)")
     source.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its last committed phase")
+    train.add_argument("--generations", type=int, help="with --resume: carry the run on to this many generations "
+                                                       "(its phases so far are the longer run's first ones)")
     train.add_argument("--out", default="runs")
     train.add_argument("--seed", type=int, help="the league's seed instead of the config's")
     train.add_argument("--workers", type=int, help="Ray actors (0: everything in this process)")

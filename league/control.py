@@ -18,7 +18,11 @@ the league's matchmaking:
 It writes ``RUN_DIR/config.json`` (the league config, the traffic, the opponents),
 ``RUN_DIR/checkpoints/ego@g<g>`` after each phase, and ``RUN_DIR/ego`` (the last phase's
 checkpoint, what ``league pit`` and ``league exploit`` take). A killed run resumes: a phase
-whose checkpoint loads is not trained again.
+whose checkpoint loads is not trained again. Resuming with a config that differs in what a control
+reads (``CONTROL_READS``: its seed, ego learner, steps, env and scripted kinds) is refused; with
+more ``generations`` it is not: the phases there are the longer control's first ones (each phase's seed
+depends on its index alone), so it goes on as the longer control would have from the start, as
+``league train --resume RUN --generations G`` carries a league on.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ import json
 import shutil
 from pathlib import Path
 
-from arena.config import config_to_dict
+from arena.config import config_from_dict, config_to_dict
 from egos.checkpoint import CheckpointError, read_meta
 from league.config import LeagueConfig
 from league.matches import Opponents
@@ -35,6 +39,9 @@ from league.players import HONEST
 from league.run import phase_plan, phase_seed, train_role
 
 CONTROL_TRAFFIC = ("honest", "scripted")
+# The league config's fields a control's training reads (besides generations and the runtime):
+# a resumed control must agree on these; the attacker side and matchmaking are not its business.
+CONTROL_READS = ("seed", "ego_steps", "ego_learner", "env", "scripted_attackers", "scripted_sigma", "train_sigma")
 
 
 def control_opponents(config: LeagueConfig, traffic: str) -> Opponents:
@@ -62,7 +69,20 @@ def run_control(config: LeagueConfig, traffic: str, run_dir: str | Path, pool=No
     opponents = control_opponents(config, traffic)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    resolved = {"control": traffic, "opponents": dataclasses.asdict(opponents), **config_to_dict(config)}
+    resolved = json.loads(json.dumps({"control": traffic, "opponents": dataclasses.asdict(opponents),
+                                      **config_to_dict(config)}))  # as config.json holds it: lists, not tuples
+    if (run_dir / "config.json").is_file():  # resuming: the phases there must be this control's first ones
+        stored = json.loads((run_dir / "config.json").read_text())
+        league = config_from_dict(LeagueConfig, {k: v for k, v in stored.items() if k not in ("control", "opponents")})
+        before = json.loads(json.dumps({"control": stored.get("control"), "opponents": stored.get("opponents"),
+                                        **config_to_dict(league)}))  # fields added since then at their defaults
+        for key in ("control", "opponents", *CONTROL_READS):
+            if before.get(key) != resolved.get(key):
+                raise ValueError(f"{key}: {run_dir} holds a control made with {before.get(key)!r}, not "
+                                 f"{resolved.get(key)!r}; resume it with its own config or use another --run-dir")
+        if config.generations < before["generations"]:
+            raise ValueError(f"generations: {run_dir} holds {before['generations']} phases; a control can be "
+                             f"extended, not cut to {config.generations}")
     (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))
     previous = None
     for phase, (generation, role) in enumerate(phase_plan(config.generations)):

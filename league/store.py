@@ -111,6 +111,19 @@ class LeagueStore:
             self.db.execute("INSERT OR IGNORE INTO ratings VALUES (?, ?)", (p.name, INITIAL_RATING))
         self.db.execute("COMMIT")
 
+    def extend_generations(self, generations: int) -> None:
+        """Raise the run's stored ``generations`` to ``generations`` (never lower). The phases run so
+        far are the first phases of the longer run, as each phase's seed depends on its index alone
+        (``league.run.phase_seed``) and its opponents on the phases before it, so a resumed run goes on
+        as the longer run would have from the start."""
+        config = self.config()
+        if generations < config["generations"]:
+            raise StoreError(f"--generations: {self.run_dir} has {config['generations']} generations; "
+                             f"a run can be extended, not cut to {generations}")
+        self.db.execute("BEGIN IMMEDIATE")
+        self._put_meta("config", json.dumps({**config, "generations": generations}, sort_keys=True))
+        self.db.execute("COMMIT")
+
     # -- reading -----------------------------------------------------------------------------------------
     def config(self) -> dict:
         stored = self.meta("config")

@@ -555,6 +555,56 @@ def test_assess_reuses_an_earlier_assessments_measurements_of_the_same_checkpoin
     assert "--reuse: episodes: " in capsys.readouterr().err
 
 
+def _weights(run_dir: Path, names) -> dict[str, str]:
+    return {n: json.loads((run_dir / "checkpoints" / n / "meta.json").read_text())["weights_sha256"] for n in names}
+
+
+def test_a_league_extended_to_more_generations_is_the_longer_league(tiny_run, tmp_path, capsys):
+    """train --resume RUN --generations G: a one-generation run carried on to two has every
+    snapshot, match and record of the run started with two; a cut, or --generations on a new run,
+    is refused."""
+    short = tmp_path / "short"
+    league = League(short, load_league_config(None, {**TINY, "generations": 1}))
+    league.run()
+    league.close()
+    league_main(["train", "--resume", str(short), "--generations", "2"])
+    names = ["ego@g0", "attacker@g0", "ego@g1", "attacker@g1"]
+    assert _weights(short, names) == _weights(tiny_run, names)
+    drop = ("train_s", "evaluate_s")
+    matches = [[{k: v for k, v in m.items() if k not in drop} for m in LeagueStore(r).matches()] for r in (short, tiny_run)]
+    assert matches[0] == matches[1]
+    assert json.loads((short / "config.json").read_text())["generations"] == 2
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        league_main(["train", "--resume", str(short), "--generations", "1"])
+    assert "can be extended, not cut" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        league_main(["train", "--config", str(tmp_path / "any.json"), "--generations", "3"])
+    assert "--generations: extends a run given with --resume" in capsys.readouterr().err
+
+
+def test_a_control_extended_to_more_generations_is_the_longer_control(tiny_controls, tmp_path, capsys):
+    """A control resumed with more generations trains only the phases it lacks and ends where the
+    longer control ends; one resumed with other ego settings is refused by field name, while a
+    league-only field (the attacker's learner) does not matter to it."""
+    config = tmp_path / "league.json"
+    config.write_text(json.dumps({**TINY, "generations": 1}))
+    run = tmp_path / "honest"
+    league_main(["control", "--config", str(config), "--traffic", "honest", "--run-dir", str(run)])
+    config.write_text(json.dumps({**TINY, "attacker_steps": 512}))
+    league_main(["control", "--config", str(config), "--traffic", "honest", "--run-dir", str(run)])
+    assert _weights(run, ["ego@g0", "ego@g1"]) == _weights(tiny_controls / "honest", ["ego@g0", "ego@g1"])
+    capsys.readouterr()
+    config.write_text(json.dumps({**TINY, "ego_steps": 512}))
+    with pytest.raises(SystemExit):
+        league_main(["control", "--config", str(config), "--traffic", "honest", "--run-dir", str(run)])
+    assert "ego_steps: " in capsys.readouterr().err
+    config.write_text(json.dumps({**TINY, "generations": 1}))
+    with pytest.raises(SystemExit):
+        league_main(["control", "--config", str(config), "--traffic", "honest", "--run-dir", str(run)])
+    assert "can be extended, not cut" in capsys.readouterr().err
+
+
 def test_train_seed_flag_is_refused_on_resume(tiny_run, capsys):
     """--seed picks a new league's seed; a resumed run keeps the one it started with."""
     with pytest.raises(SystemExit):
