@@ -9,7 +9,7 @@
     python -m league control --config configs/league_medium.json --traffic honest|scripted [--seed S]
                              [--run-dir DIR] [--workers 2]
     python -m league assess RUN_DIR --control-honest DIR --control-scripted DIR [--config configs/exploit.json]
-                            [--reuse OTHER_RUN/assessment] [--workers 2]
+                            [--reuse OTHER_RUN/assessment] [--every-snapshot] [--workers 2]
     python -m league clone-rule [--config configs/attacker_warm_start.json] [--seed S] [--out runs | --run-dir DIR]
     python -m league status RUN_DIR
     python -m league report RUN_DIR
@@ -167,7 +167,7 @@ def _assess(args) -> dict:
     for name, path in controls.items():
         check_spec(path, "ego")
     with open_pool(config) as pool:
-        summary = assess(args.run_dir, controls, config, pool=pool, reuse=args.reuse)
+        summary = assess(args.run_dir, controls, config, pool=pool, reuse=args.reuse, every_snapshot=args.every_snapshot)
     print(summary_text(summary))
     print(f"assessment: {(Path(args.run_dir) / 'assessment').resolve()}  (assessment.json, records/)")
     return summary
@@ -228,6 +228,8 @@ def main(argv: list[str] | None = None) -> None:
     assess_cmd.add_argument("--reuse", metavar="ASSESSMENT_DIR",
                             help="an earlier assessment (OTHER_RUN/assessment) made with the same config: its "
                                  "measurements of checkpoints with the same weights are copied, not made again")
+    assess_cmd.add_argument("--every-snapshot", action="store_true",
+                            help="measure every ego snapshot's exploitability, not only ego@g0's and the final one's")
     clone_rule = commands.add_parser("clone-rule", help="clone the interceptor rule into the learned attacker's body")
     clone_rule.add_argument("--config", help="JSON file of RuleCloneConfig fields (configs/attacker_warm_start.json)")
     clone_rule.add_argument("--seed", type=int)

@@ -15,7 +15,8 @@ seeds so that every comparison pairs drive by drive. The egos assessed:
 
 For each of them
 
-1. its exploitability (ego@g0, the final ego and the controls, the ones issue 19 compares): fresh
+1. its exploitability (ego@g0, the final ego and the controls, the ones issue 19 compares; every
+   snapshot with ``every_snapshot``, ``--every-snapshot``): fresh
    best-response attackers trained against it alone with the same budget for every ego
    (``league.exploit``: the config's ``attacker_steps``, and with ``best_responses`` > 1 the mean
    of that many, the comparisons between egos then pooled too, ``league.exploit.pooled_difference``),
@@ -88,10 +89,12 @@ def assessed_egos(run_dir: Path, config: dict, controls: dict[str, str | Path]) 
 
 
 def assess(run_dir: str | Path, controls: dict[str, str | Path], config: ExploitConfig, pool=None,
-           reuse: str | Path | None = None) -> dict:
+           reuse: str | Path | None = None, every_snapshot: bool = False) -> dict:
     """Run the assessment of the league in ``run_dir`` (see the module docstring); returns the
     summary. ``reuse``: an earlier assessment folder whose measurements of the same checkpoints
-    are copied instead of made again (into a new assessment only; a resumed one keeps its own)."""
+    are copied instead of made again (into a new assessment only; a resumed one keeps its own).
+    ``every_snapshot``: the exploitability of every ego snapshot, not only ego@g0's and the
+    final one's (a league's hardening need not be monotonic in generations, results/league.md L29)."""
     run_dir = Path(run_dir)
     league = json.loads((run_dir / "config.json").read_text())
     out = run_dir / "assessment"
@@ -137,7 +140,7 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
                 write_records(rows, records, part=_part(ego, opponent), extra_columns=LEAGUE_COLUMNS)
     final = f"ego@g{league['generations'] - 1}"
     for name, path in egos.items():
-        if name == "start" or (name.startswith("ego@g") and name not in ("ego@g0", final)):
+        if name == "start" or (name.startswith("ego@g") and name not in ("ego@g0", final) and not every_snapshot):
             continue  # the start and the snapshots in between: scripted kinds and honest traffic only
         folder = out / f"exploit-{name.replace('@', '_')}"
         if not (folder / "exploit.json").is_file():

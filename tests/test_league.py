@@ -605,6 +605,33 @@ def test_a_control_extended_to_more_generations_is_the_longer_control(tiny_contr
     assert "can be extended, not cut" in capsys.readouterr().err
 
 
+def test_assess_every_snapshot_measures_the_snapshots_in_between(tiny_run, tiny_controls, tmp_path):
+    """--every-snapshot: a snapshot between ego@g0 and the final one gets its own best response and
+    exploitability figure; without it, only its scripted and honest matches."""
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run, ignore=shutil.ignore_patterns("assessment*", "report"))
+    league_main(["train", "--resume", str(run), "--generations", "3"])
+    config = tmp_path / "exploit.json"
+    config.write_text(json.dumps({"attacker_steps": 128, "episodes": 2, "split": "tune", "runtime": {"workers": 0},
+                                  "attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}}}))
+    league_main(["assess", str(run), "--control-honest", str(tiny_controls / "honest" / "ego"),
+                 "--config", str(config), "--every-snapshot"])
+    summary = json.loads((run / "assessment" / "assessment.json").read_text())
+    assert all(summary["egos"][f"ego@g{g}"]["exploitability"]["drives"] == 4 for g in range(3))
+    assert (run / "assessment" / "exploit-ego_g1" / "exploit.json").is_file()
+    plain = tmp_path / "plain"
+    shutil.copytree(run, plain, ignore=shutil.ignore_patterns("assessment*", "report"))
+    league_main(["assess", str(plain), "--control-honest", str(tiny_controls / "honest" / "ego"),
+                 "--config", str(config)])
+    records = read_records(plain / "assessment" / "records")
+    assert not any(records[records.policy == "ego@g1"].attacker.str.startswith("exploit-"))
+    assert "scripted:none" in set(records[records.policy == "ego@g1"].attacker)
+    assert "exploit-best_response" in set(records[records.policy == "ego@g2"].attacker)
+    assert not (plain / "assessment" / "exploit-ego_g1").exists()
+
+
 def test_train_seed_flag_is_refused_on_resume(tiny_run, capsys):
     """--seed picks a new league's seed; a resumed run keeps the one it started with."""
     with pytest.raises(SystemExit):
