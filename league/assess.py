@@ -155,16 +155,18 @@ def assess(run_dir: str | Path, controls: dict[str, str | Path], config: Exploit
     return load_assessment(run_dir)
 
 
-def require_same_measurements(before: dict, now: dict, folder: Path) -> None:
-    """A ValueError unless the records of the assessment whose ``config.json`` is ``before`` were
-    made as ``now`` would make them: the same exploit config (``runtime`` aside; a field added
-    since had its default) and, where both name a checkpoint, the same weights."""
+def require_same_measurements(before: dict, now: dict, folder: Path,
+                              remedy: str = "assess again with the same config or move it away") -> None:
+    """A ValueError (ending in ``remedy``) unless the records of the assessment whose
+    ``config.json`` is ``before`` were made as ``now`` would make them: the same exploit config
+    (``runtime`` aside; a field added since had its default) and, where both name a checkpoint,
+    the same weights."""
     defaults = json.loads(json.dumps(dataclasses.asdict(ExploitConfig()), default=list))
     made = {**defaults, **before["exploit"]}
     for field in sorted(set(made) | set(now["exploit"])):
         if field != "runtime" and made.get(field) != now["exploit"].get(field):
             raise ValueError(f"{field}: {folder} was made with {made.get(field)!r}, not "
-                             f"{now['exploit'].get(field)!r}; assess again with the same config or move it away")
+                             f"{now['exploit'].get(field)!r}; {remedy}")
     for kind in ("weights", "attacker_weights"):
         for name, digest in now[kind].items():
             if before.get(kind, {}).get(name, digest) != digest:
@@ -178,10 +180,9 @@ def _known_weights(source: Path, settings: dict, kind: str) -> dict[str, str]:
     own snapshots (``source/../checkpoints``); a checkpoint found nowhere is left out."""
     known = dict(settings.get(kind, {}))
     named = settings.get("egos", {}) if kind == "weights" else {}
-    for folder in [*named.values(), *sorted((source.parent / "checkpoints").glob("*@g*"))]:
-        folder = Path(folder)
-        name = next((n for n, p in named.items() if Path(p) == folder), folder.name)
-        if name not in known and (folder / "meta.json").is_file():
+    snapshots = sorted((source.parent / "checkpoints").glob("*@g*"))
+    for name, folder in [*named.items(), *((p.name, p) for p in snapshots)]:
+        if name not in known and (Path(folder) / "meta.json").is_file():
             known[name] = read_meta(folder)["weights_sha256"]
     return known
 
@@ -194,21 +195,22 @@ def reuse_measurements(source: Path, out: Path, settings: dict) -> dict:
     if not (source / "config.json").is_file():
         raise ValueError(f"--reuse: {source} is not an assessment folder (no config.json)")
     before = json.loads((source / "config.json").read_text())
-    try:
-        require_same_measurements({**before, "weights": {}, "attacker_weights": {}}, settings, source)
+    try:  # only the exploit config: which checkpoints are the same is sorted out below
+        require_same_measurements({**before, "weights": {}, "attacker_weights": {}}, settings, source,
+                                  remedy="reuse an assessment made with this config")
     except ValueError as error:
-        raise ValueError(f"--reuse: {error}".replace("; assess again with the same config or move it away",
-                                                       "; reuse an assessment made with this config")) from None
-    egos = [n for n, d in settings["weights"].items() if _known_weights(source, before, "weights").get(n) == d]
-    attackers = [n for n, d in settings["attacker_weights"].items()
-                 if "ego@g0" in egos and _known_weights(source, before, "attacker_weights").get(n) == d]
+        raise ValueError(f"--reuse: {error}") from None
+    ego_weights = _known_weights(source, before, "weights")
+    egos = [n for n, d in settings["weights"].items() if ego_weights.get(n) == d]
+    attacker_weights = _known_weights(source, before, "attacker_weights") if "ego@g0" in egos else {}
+    attackers = [n for n, d in settings["attacker_weights"].items() if attacker_weights.get(n) == d]
     (out / "records").mkdir(parents=True, exist_ok=True)
-    wanted = {part_name(e, "vs") + "-" for e in egos}
+    prefixes = tuple(part_name(e, "vs") + "-" for e in egos)  # every part of a reused ego ...
+    attacker_matches = part_name("ego@g0", "vs", "attacker@g")  # ... but its matches against attacker snapshots,
+    reused_attacker_matches = {f"{_part('ego@g0', a)}.parquet" for a in attackers}  # reused per attacker
     for part in sorted((source / "records").glob("part-*.parquet")):
         name = part.name[len("part-"):]
-        mine = any(name.startswith(prefix) and not name.startswith(part_name("ego@g0", "vs", "attacker@g"))
-                   for prefix in wanted)
-        if mine or name in {f"{_part('ego@g0', a)}.parquet" for a in attackers}:
+        if (name.startswith(prefixes) and not name.startswith(attacker_matches)) or name in reused_attacker_matches:
             shutil.copy2(part, out / "records" / part.name)
     for name in egos:
         folder = source / f"exploit-{name.replace('@', '_')}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -17,7 +18,7 @@ import pytest
 
 from arena.config import ConfigError
 from arena.records import read_records
-from egos.checkpoint import CheckpointError
+from egos.checkpoint import CheckpointError, read_meta
 from league import payoff
 from league.__main__ import main as league_main
 from league.config import LeagueConfig, load_league_config
@@ -501,8 +502,6 @@ def test_assess_reuses_an_earlier_assessments_measurements_of_the_same_checkpoin
     """--reuse copies the records and best responses of every checkpoint with the same weights and
     plays only the rest; the result equals assessing from scratch; a changed checkpoint is measured
     again, a resumed folder refuses one whose weights changed, and another exploit config is refused."""
-    import shutil
-
     import league.assess
 
     config = tmp_path / "exploit.json"
@@ -556,7 +555,7 @@ def test_assess_reuses_an_earlier_assessments_measurements_of_the_same_checkpoin
 
 
 def _weights(run_dir: Path, names) -> dict[str, str]:
-    return {n: json.loads((run_dir / "checkpoints" / n / "meta.json").read_text())["weights_sha256"] for n in names}
+    return {n: read_meta(run_dir / "checkpoints" / n)["weights_sha256"] for n in names}
 
 
 def test_a_league_extended_to_more_generations_is_the_longer_league(tiny_run, tmp_path, capsys):
@@ -608,8 +607,6 @@ def test_a_control_extended_to_more_generations_is_the_longer_control(tiny_contr
 def test_assess_every_snapshot_measures_the_snapshots_in_between(tiny_run, tiny_controls, tmp_path):
     """--every-snapshot: a snapshot between ego@g0 and the final one gets its own best response and
     exploitability figure; without it, only its scripted and honest matches."""
-    import shutil
-
     run = tmp_path / "run"
     shutil.copytree(tiny_run, run, ignore=shutil.ignore_patterns("assessment*", "report"))
     league_main(["train", "--resume", str(run), "--generations", "3"])
