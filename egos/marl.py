@@ -173,17 +173,30 @@ class ColumnCollector(EpisodeDriver):
 
 def fill_rollout_buffer(rollout_buffer: RolloutBuffer, policy, columns: list[list[tuple]], tails: list[tuple],
                         device) -> None:
-    """Columns (as :meth:`ColumnCollector.collect` returns them) into SB3's buffer, then GAE."""
-    for pos in range(len(columns[0])):
-        rows = [column[pos] for column in columns]
-        rollout_buffer.add(
-            np.stack([r[0] for r in rows]),
-            np.stack([r[1] for r in rows]).reshape(len(rows), -1),
-            np.array([r[2] for r in rows], dtype=np.float32),
-            np.array([r[3] for r in rows], dtype=np.float32),
-            th.stack([th.as_tensor(r[4]) for r in rows]),
-            th.stack([th.as_tensor(r[5]) for r in rows]),
-        )
+    """Columns (as :meth:`ColumnCollector.collect` returns them) into SB3's buffer, then GAE.
+
+    Each field goes in with one assignment over all positions and columns, where SB3's ``add``
+    takes one position at a time (2,048 calls of six conversions for a rollout of 1,024 steps of
+    two agents, 3 % of the cloning learner's time on 2026-12-24's host): the same arrays, value
+    for value (values and log-probabilities arrive as floats and are stored as float32 either way).
+    """
+    n = len(columns[0])
+    start, stop = rollout_buffer.pos, rollout_buffer.pos + n
+    if any(len(column) != n for column in columns) or stop > rollout_buffer.buffer_size:
+        raise ValueError(f"fill_rollout_buffer: columns of {sorted({len(c) for c in columns})} transitions do not fit "
+                         f"the buffer's {rollout_buffer.buffer_size - start} free positions")
+
+    def field(index: int, dtype) -> np.ndarray:  # (positions, columns, ...)
+        return np.array([[column[pos][index] for column in columns] for pos in range(n)], dtype=dtype)
+
+    rollout_buffer.observations[start:stop] = np.stack([np.stack([t[0] for t in column]) for column in columns], axis=1)
+    rollout_buffer.actions[start:stop] = field(1, rollout_buffer.actions.dtype).reshape(n, len(columns), -1)
+    rollout_buffer.rewards[start:stop] = field(2, np.float32)
+    rollout_buffer.episode_starts[start:stop] = field(3, np.float32)
+    rollout_buffer.values[start:stop] = field(4, np.float32)
+    rollout_buffer.log_probs[start:stop] = field(5, np.float32)
+    rollout_buffer.pos = stop
+    rollout_buffer.full = stop == rollout_buffer.buffer_size
     with th.no_grad():
         last_values = policy.predict_values(obs_as_tensor(np.stack([t[0] for t in tails]), device))
     rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=np.array([t[1] for t in tails]))

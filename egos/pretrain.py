@@ -64,7 +64,7 @@ from egos.checkpoint import greedy_actions
 from egos.learner import (LearnerConfig, RuntimeConfig, check_action_weights, label_weights, refuse_unsupported,
                           weighted_cross_entropy)
 from egos.policies import check_policy
-from egos.threads import torch_threads
+from egos.threads import one_thread_per_worker, torch_threads
 from egos.workers import policy_recipe, policy_weights
 
 
@@ -261,7 +261,7 @@ def _start_worker(env_config, teacher: str, seed: int, recipe) -> None:
     import arena
     from egos.policies import make_policy
 
-    th.set_num_threads(1)  # driving: tiny forward passes (egos.threads)
+    one_thread_per_worker()  # driving: tiny forward passes (egos.threads)
     env = arena.parallel_env(config=env_config)
     policy_class, constructor_parameters = recipe
     policy = policy_class(**constructor_parameters)

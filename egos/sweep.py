@@ -207,7 +207,9 @@ def _drive_cells(todo: list, workers: int):
         return
     import multiprocessing
 
-    with multiprocessing.get_context("spawn").Pool(min(workers, len(todo))) as pool:
+    from egos.threads import one_thread_per_worker
+
+    with multiprocessing.get_context("spawn").Pool(min(workers, len(todo)), initializer=one_thread_per_worker) as pool:
         yield from pool.imap_unordered(_drive_one, todo)
 
 

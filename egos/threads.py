@@ -1,10 +1,21 @@
-"""Torch's thread count, set for one block of work and restored after.
+"""Thread pools: torch's thread count set for one block of work and restored after, and a
+worker process's pools pinned to one thread.
 
 Torch's intra-op thread count is process-wide. Learners here keep it at one while they drive
 (a policy's forward pass for two egos is faster on one thread, and SUMO runs on the other
 core), and raise it only around work on large batches: the warm start's fits
 (``egos.pretrain``) and, optionally, PPO's updates (``egos.marl.SharedPPO``'s
 ``update_threads``). Measured in ``benchmarks/fit_throughput.py``.
+
+A worker process (rollout workers, the warm start's episode workers, the league's Ray actors,
+the sweep's cell drivers) drives on one core beside others that do the same, so
+:func:`one_thread_per_worker` pins both of its pools, torch's and numpy's BLAS, to one thread
+for its whole life. NumPy's OpenBLAS otherwise starts a thread per core for its larger matrix
+products (the critic's batched values over a rollout column, ``egos.inference.Sampler.values``),
+and those threads spin-wait after the product, on the core the other worker drives on: on
+2026-12-24's host that made the cloning learner's two rollout workers 14 % slower
+(benchmarks/README.md). OpenBLAS splits a product between threads by rows and columns of the
+output, not along the summed axis, so each value is computed the same way on one thread.
 """
 from __future__ import annotations
 
@@ -13,6 +24,7 @@ import os
 from collections.abc import Iterator
 
 import torch as th
+from threadpoolctl import threadpool_limits
 
 
 @contextlib.contextmanager
@@ -24,3 +36,10 @@ def torch_threads(n: int | None) -> Iterator[None]:
         yield
     finally:
         th.set_num_threads(before)
+
+
+def one_thread_per_worker() -> None:
+    """Pin this process's torch and BLAS thread pools to one thread each, for the rest of its life
+    (call it first thing in a worker process; see the module docstring)."""
+    th.set_num_threads(1)
+    threadpool_limits(1, user_api="blas")

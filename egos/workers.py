@@ -31,6 +31,7 @@ import numpy as np
 import torch as th
 
 from egos.learner import teacher_labels
+from egos.threads import one_thread_per_worker
 
 
 def policy_recipe(policy) -> tuple[type, dict]:
@@ -164,7 +165,7 @@ def _serve(connection, env_config, recipe, seed: int, teacher_name: str | None) 
         from egos.marl import ColumnCollector
         from egos.policies import make_policy
 
-        th.set_num_threads(1)  # one core per worker: SUMO and a small forward pass
+        one_thread_per_worker()  # one core per worker: SUMO and a small forward pass
         env = arena.parallel_env(config=env_config)
         policy_class, arguments = recipe
         policy = policy_class(**arguments)

@@ -32,6 +32,7 @@ import numpy as np
 import torch as th
 
 from egos.marl import ColumnCollector, SharedPPO
+from egos.threads import one_thread_per_worker
 from egos.workers import collect_fragment, policy_weights
 
 EVAL_CHUNK_EPISODES = 10  # episodes per evaluation task at most (measured: 5 gave 1.2x on 2 actors, 10 gave 1.9x)
@@ -79,7 +80,7 @@ class _Worker:
         import warnings
 
         warnings.filterwarnings("ignore")
-        th.set_num_threads(1)  # one core per actor: SUMO and a small MLP
+        one_thread_per_worker()  # one core per actor: SUMO and a small MLP
         self.index = index
         self._phase_key = None
         self._view = self._collector = self._policy = None
