@@ -78,6 +78,10 @@ class SlotSetExtractor(BaseFeaturesExtractor):
                 "slots": 1 + counts["other_egos"] + counts["vehicles"], "other_egos": counts["other_egos"],
                 "frame_stack": layout["frame_stack"], "hidden": list(hidden)}
 
+    SPARSE_FROM_ROWS = 64
+    """Batches of at least this many observations (the updates' minibatches and the fits) run phi
+    only on the present slots; smaller ones (driving: one to three egos) run it on every slot."""
+
     def forward(self, observations: th.Tensor) -> th.Tensor:
         batch = observations.shape[0]
         grid = observations.reshape(batch, self.frames, self.slots, self.fields)
@@ -85,10 +89,23 @@ class SlotSetExtractor(BaseFeaturesExtractor):
         others = grid[:, :, 1:, :]                               # (B, K, S-1, F)
         newest_own = own[:, -1:, None, :].expand(batch, self.frames, self.slots - 1, self.fields)
         codes = self.codes.expand(batch, *self.codes.shape)
-        elements = self.phi(th.cat([others, codes, newest_own], dim=3))  # (B, K, S-1, H)
-        present = others[..., self.present:self.present + 1] > 0.5
-        pooled = th.where(present, elements, th.full_like(elements, -1e9)).amax(dim=(1, 2))
-        pooled = th.where(present.any(dim=2).any(dim=1), pooled, th.zeros_like(pooled))  # no one else: 0
+        inputs = th.cat([others, codes, newest_own], dim=3)      # (B, K, S-1, E)
+        present = others[..., self.present] > 0.5                # (B, K, S-1)
+        if batch < self.SPARSE_FROM_ROWS:
+            elements = th.where(present[..., None], self.phi(inputs), -1e9)
+        else:
+            # phi on the present slots only (about two thirds of them in the fine-tune's traffic),
+            # the empty ones at -1e9 as above: 0.73 of a PPO minibatch's time (benchmarks/README.md,
+            # 2026-12-24). The features are the same to the last bit in every batch tried; the weight
+            # gradients sum over fewer rows, so they differ from the dense form's in the last bits.
+            # Driving batches keep the dense form: a matrix product of one to three rows may round
+            # differently with fewer of them, and every drive test stays as it was, bit for bit.
+            flat = inputs.reshape(-1, inputs.shape[-1])
+            index = present.reshape(-1).nonzero().squeeze(1)
+            encoded = self.phi(flat.index_select(0, index))
+            elements = encoded.new_full((len(flat), encoded.shape[1]), -1e9).index_copy(0, index, encoded)
+        pooled = elements.reshape(batch, -1, elements.shape[-1]).amax(dim=1)
+        pooled = th.where(present.reshape(batch, -1).any(dim=1, keepdim=True), pooled, 0.0)  # no one else: 0
         return th.cat([self.own(own.reshape(batch, -1)), pooled], dim=1)
 
 

@@ -61,6 +61,48 @@ def test_features_ignore_slot_order_and_empty_slots(frame_stack):
     assert not np.allclose(changed[0], features[0])
 
 
+def test_large_batches_encode_only_present_slots_as_the_dense_form_does():
+    """A batch of at least SPARSE_FROM_ROWS runs phi on the present slots alone: the same
+    features and gradients as the dense form on every slot, and junk in empty slots is ignored."""
+    env = arena.parallel_env(n_egos=2, observation=OBSERVATION)
+    rows = []
+    try:
+        for seed in range(3):
+            observations, _ = env.reset(seed=seed)
+            while env.agents and len(rows) < 40 * (seed + 1):
+                rows += [observations[a] for a in sorted(observations)]
+                observations, *_ = env.step({a: 1 for a in env.agents})
+        layout, space = env.layout.describe(), env.observation_space("ego_0")
+    finally:
+        env.close()
+    batch = th.as_tensor(np.array(rows, dtype=np.float32))
+    assert len(batch) >= SlotSetExtractor.SPARSE_FROM_ROWS
+    th.manual_seed(0)
+    sparse = SlotSetExtractor(space, **SlotSetExtractor.spec_of(layout, [32, 16]))
+    dense = SlotSetExtractor(space, **SlotSetExtractor.spec_of(layout, [32, 16]))
+    dense.load_state_dict(sparse.state_dict())
+    dense.SPARSE_FROM_ROWS = len(batch) + 1  # this instance keeps the dense form for the batch
+    spec = SlotSetExtractor.spec_of(layout)
+    present = spec["fields_per_slot"].index("present")
+    grid = batch.numpy().reshape(len(batch), spec["slots"], len(spec["fields_per_slot"]))
+    assert 0.0 < grid[:, 1:, present].mean() < 1.0, "the batch needs present and empty slots"
+
+    features = sparse(batch)
+    reference = dense(batch)
+    assert features.detach().numpy() == pytest.approx(reference.detach().numpy(), abs=1e-6)
+    (features ** 2).sum().backward()
+    (reference ** 2).sum().backward()
+    for (name, a), (_, b) in zip(sparse.named_parameters(), dense.named_parameters()):
+        assert a.grad.numpy() == pytest.approx(b.grad.numpy(), rel=1e-5, abs=1e-5), name
+
+    junk = grid.copy()
+    empty = junk[..., present] == 0.0
+    junk[empty] = 7.0
+    junk[..., present][empty] = 0.0
+    with_junk = sparse(th.as_tensor(junk.reshape(len(batch), -1))).detach().numpy()
+    assert with_junk == pytest.approx(features.detach().numpy(), abs=1e-6)
+
+
 def test_slot_set_needs_the_present_field():
     env = arena.parallel_env(n_egos=1, observation={"frame": "ego"})
     try:
