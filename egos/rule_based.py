@@ -209,26 +209,41 @@ class CamTrustingEgo:
                              f"(observation.extra_fields and misbehaviour.defence \"suspicion\")")
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        return {agent: self._decide(self._junction_frame(obs.reshape(-1, self.n_fields)))
-                for agent, obs in observations.items()}
+        agents = list(observations)
+        if not agents:
+            return {}
+        frames = self._junction_frames(np.stack([observations[a].reshape(-1, self.n_fields) for a in agents]))
+        if self.ego_frame:  # rows of Python floats, one observation at a time (see _junction_frames)
+            return {agent: self._decide(frame.tolist()) for agent, frame in zip(agents, frames)}
+        return {agent: self._decide(frame) for agent, frame in zip(agents, frames)}
 
     # -- reading the observation -------------------------------------------------------------------
-    def _junction_frame(self, slots: np.ndarray) -> np.ndarray:
-        """The slots in the junction frame: an ego-frame observation (``arena.observation``) turned
-        back with the ego's own absolute heading; empty slots stay zero."""
+    def _junction_frames(self, batch: np.ndarray) -> np.ndarray:
+        """Each observation's slots (``batch``: observations x slots x fields) in the junction
+        frame: an ego-frame observation (``arena.observation``) turned back with the ego's own
+        absolute heading, empty slots left zero; a junction-frame batch comes back as it is.
+
+        The rotation runs once for the whole batch (a cloning learner labels thousands of states at
+        a time; each value is the same elementwise float32 arithmetic as one observation's alone).
+        :meth:`act` then hands each turned observation to the rule as rows of Python floats: its
+        arithmetic is scalar, and faster on Python floats than on numpy scalars, with the same
+        doubles (every value is float64 by then and the rule's constants are Python floats). One
+        observation at a time: a whole batch as Python lists at once keeps the garbage collector
+        busy with millions of live objects."""
         if not self.ego_frame:
-            return slots
+            return batch
         f = self.field
-        out = slots.astype(float)
-        sin_t, cos_t = slots[0, f["heading_sin"]], slots[0, f["heading_cos"]]
-        x, y = slots[:, f["x"]], slots[:, f["y"]]
+        out = batch.astype(float)
+        sin_t, cos_t = batch[:, :1, f["heading_sin"]], batch[:, :1, f["heading_cos"]]  # (n, 1)
+        x, y = batch[:, :, f["x"]], batch[:, :, f["y"]]
         dx, dy = x * cos_t + y * sin_t, -x * sin_t + y * cos_t  # inverse of the ego-frame rotation
-        out[:, f["x"]], out[:, f["y"]] = dx + dx[0], dy + dy[0]  # others are offsets from the ego
-        out[0, f["x"]], out[0, f["y"]] = dx[0], dy[0]
-        hs, hc = slots[1:, f["heading_sin"]], slots[1:, f["heading_cos"]]
-        out[1:, f["heading_sin"]] = hs * cos_t + hc * sin_t
-        out[1:, f["heading_cos"]] = hc * cos_t - hs * sin_t
-        out[1:][slots[1:, f["present"]] < 0.5] = 0.0
+        out[:, :, f["x"]], out[:, :, f["y"]] = dx + dx[:, :1], dy + dy[:, :1]  # others are offsets from the ego
+        out[:, 0, f["x"]], out[:, 0, f["y"]] = dx[:, 0], dy[:, 0]
+        hs, hc = batch[:, 1:, f["heading_sin"]], batch[:, 1:, f["heading_cos"]]
+        out[:, 1:, f["heading_sin"]] = hs * cos_t + hc * sin_t
+        out[:, 1:, f["heading_cos"]] = hc * cos_t - hs * sin_t
+        others = out[:, 1:]
+        others[batch[:, 1:, f["present"]] < 0.5] = 0.0
         return out
 
     def _seen(self, slot: np.ndarray) -> _Seen:
@@ -289,7 +304,7 @@ class CamTrustingEgo:
             return (-speed + math.sqrt(speed * speed + 2 * a * distance)) / a
         return to_limit + (distance - ramp) / v_max
 
-    def _decide(self, slots: np.ndarray) -> int:
+    def _decide(self, slots) -> int:
         p = self.params
         me = self._seen(slots[0])
         arm, my_distance = self._approach(me)

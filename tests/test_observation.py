@@ -170,3 +170,25 @@ def test_cam_trusting_ego_drives_the_same_in_either_frame(make_env):
             obs_j, *_ = junction.step(actions)
             obs_e, *_ = ego.step(actions)
         assert decisions > 40 and not ego.agents
+
+
+def test_cam_trusting_ego_labels_a_batch_as_it_labels_each_state(make_env):
+    """The teacher turns a whole batch of ego-frame observations back at once (a cloning learner
+    labels thousands of states): every state gets the action it gets alone."""
+    from egos.learner import teacher_labels
+    from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo
+
+    env = make_env(n_egos=2, sigma=0.3, observation={**REQUIRED_OBSERVATION, "frame": "ego", "position_scale_m": 50.0})
+    rule = CamTrustingEgo(env)
+    rows, alone = [], []
+    for seed in (0, 1, 2):
+        observations, _ = env.reset(seed=seed)
+        while env.agents:
+            actions = rule.act(observations)
+            for agent in env.agents:
+                rows.append(observations[agent])
+                alone.append(rule.act({agent: observations[agent]})[agent])
+            observations, *_ = env.step(actions)
+    batch = teacher_labels(rule, np.array(rows, dtype=np.float32))
+    assert len(set(alone)) > 1, "the drives need both actions"
+    assert list(batch) == alone
