@@ -124,3 +124,28 @@ def test_collected_values_are_the_critics_for_each_stored_observation(make_env):
             expected = policy.predict_values(th.as_tensor(observations)).numpy().reshape(-1)
         np.testing.assert_allclose([t[4] for t in column], expected, rtol=1e-5, atol=1e-6)
         assert len(set(np.round(expected, 6).tolist())) > 1  # the observations differ, and so do their values
+
+
+def test_batched_values_do_not_depend_on_the_processs_blas_threads(make_env):
+    """A rollout worker drives with one BLAS thread, the learner's own process with every core:
+    the critic's batched values of the same observations must come out the same in both."""
+    from threadpoolctl import threadpool_limits
+
+    env = make_env(n_egos=2, observation=OBSERVATION)
+    learner = config_from_dict(LearnerConfig, {"ppo": {"extractor": "slot_set", "net_arch": [128, 128],
+                                                       "share_features_extractor": False}})
+    policy = make_learner(learner, env, seed=3, layout=env.layout.describe()).policy
+    rows, seed = [], 4
+    while len(rows) < 400:
+        observations, _ = env.reset(seed=seed)
+        while env.agents:
+            rows += [observations[a] for a in env.agents]
+            observations, *_ = env.step({a: 1 for a in env.agents})
+        seed += 1
+    batch = np.stack(rows)
+    sample = Sampler(policy)
+    with threadpool_limits(2, user_api="blas"):
+        two = sample.values(batch)
+    with threadpool_limits(1, user_api="blas"):
+        one = sample.values(batch)
+    assert np.array_equal(one, two)
