@@ -36,7 +36,6 @@ import torch as th
 from stable_baselines3.common.distributions import CategoricalDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 from stable_baselines3.common.torch_layers import FlattenExtractor
-from threadpoolctl import threadpool_limits
 from torch import nn
 
 from egos.extractors import SlotSetExtractor
@@ -178,15 +177,10 @@ class Sampler:
     def values(self, observations: np.ndarray) -> np.ndarray:
         """The critic's values of a batch, shape (n,). Values never steer the drive, so a rollout
         asks for them once, for all of its observations together, after the drive (one batched
-        pass instead of one small one per step).
-
-        The numpy pass runs on one BLAS thread: OpenBLAS splits a product of a few hundred rows
-        or more between its threads and then rounds some values differently, so without the limit
-        a rollout worker (one thread, ``egos.threads.one_thread_per_worker``) and the learner's own
-        process would store other values for the same drive."""
+        pass instead of one small one per step). OpenBLAS rounds some values of a large batch
+        differently on more threads: :meth:`egos.marl.ColumnCollector.collect` calls this on one."""
         obs = np.asarray(observations, dtype=np.float32)
         if not self.numpy:
             with th.no_grad():
                 return self.policy.predict_values(th.as_tensor(obs, device=self.policy.device)).cpu().numpy().reshape(-1)
-        with threadpool_limits(1, user_api="blas"):
-            return _run(self.critic, self.vf_features(obs)).reshape(-1)
+        return _run(self.critic, self.vf_features(obs)).reshape(-1)

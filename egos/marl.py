@@ -31,6 +31,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
+from threadpoolctl import threadpool_limits
 
 from arena.splits import draw_training_seed
 from egos.inference import Sampler
@@ -165,9 +166,14 @@ class ColumnCollector(EpisodeDriver):
             self._observations = new_obs
             if on_step is not None and not on_step(recorded):
                 return None
-        for k, column in enumerate(columns):  # the critic's values, one batched pass per column
-            values = sample.values(np.stack([t[0] for t in column]))
-            columns[k] = [(o, a, r, s, v, lp) for (o, a, r, s, lp), v in zip(column, values)]
+        # The critic's values, one batched pass per column, on one BLAS thread: OpenBLAS splits a
+        # product of a few hundred rows between its threads and then rounds some values otherwise,
+        # so a rollout worker (one thread, egos.threads.one_thread_per_worker) and the learner's own
+        # process would store other values for the same drive.
+        with threadpool_limits(1, user_api="blas"):
+            for k, column in enumerate(columns):
+                values = sample.values(np.stack([t[0] for t in column]))
+                columns[k] = [(o, a, r, s, v, lp) for (o, a, r, s, lp), v in zip(column, values)]
         return columns, tails
 
 

@@ -14,10 +14,10 @@ for its whole life. NumPy's OpenBLAS otherwise starts a thread per core for its 
 products (the critic's batched values over a rollout column, ``egos.inference.Sampler.values``),
 and those threads spin-wait after the product, on the core the other worker drives on: on
 2026-12-24's host that made the cloning learner's two rollout workers 14 % slower
-(benchmarks/README.md). The values do not change with it: ``tests/test_workers.py`` compares a
-worker's fragment with the same fragment driven in the learner's process, whose BLAS keeps every
-core, value for value (fragments of 40 steps, so only products too small to be split between threads;
-OpenBLAS splits a larger product by blocks of the output, each computed as on one thread).
+(benchmarks/README.md). OpenBLAS also rounds some values of a large product differently on
+more threads, so the one product whose values are kept, the rollout collector's batched critic
+pass (``egos.marl.ColumnCollector.collect``), runs on one BLAS thread in every process, the
+learner's own included: a worker and the learner store the same values for the same drive.
 """
 from __future__ import annotations
 

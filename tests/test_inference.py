@@ -126,26 +126,22 @@ def test_collected_values_are_the_critics_for_each_stored_observation(make_env):
         assert len(set(np.round(expected, 6).tolist())) > 1  # the observations differ, and so do their values
 
 
-def test_batched_values_do_not_depend_on_the_processs_blas_threads(make_env):
+def test_collected_values_do_not_depend_on_the_processs_blas_threads(make_env):
     """A rollout worker drives with one BLAS thread, the learner's own process with every core:
-    the critic's batched values of the same observations must come out the same in both."""
+    the same drive must store the same critic values in both (the collector's batched pass runs
+    on one thread; without that, a column of a few dozen steps already rounds differently)."""
     from threadpoolctl import threadpool_limits
 
-    env = make_env(n_egos=2, observation=OBSERVATION)
+    from egos.marl import ColumnCollector
+
     learner = config_from_dict(LearnerConfig, {"ppo": {"extractor": "slot_set", "net_arch": [128, 128],
                                                        "share_features_extractor": False}})
+    env = make_env(n_egos=2, observation=OBSERVATION)
     policy = make_learner(learner, env, seed=3, layout=env.layout.describe()).policy
-    rows, seed = [], 4
-    while len(rows) < 400:
-        observations, _ = env.reset(seed=seed)
-        while env.agents:
-            rows += [observations[a] for a in env.agents]
-            observations, *_ = env.step({a: 1 for a in env.agents})
-        seed += 1
-    batch = np.stack(rows)
-    sample = Sampler(policy)
-    with threadpool_limits(2, user_api="blas"):
-        two = sample.values(batch)
-    with threadpool_limits(1, user_api="blas"):
-        one = sample.values(batch)
-    assert np.array_equal(one, two)
+    stored = []
+    for threads in (2, 1):
+        th.manual_seed(0)
+        with threadpool_limits(threads, user_api="blas"):
+            columns, _ = ColumnCollector(env, episode_seed=5).collect(policy, 200, 0.99, "cpu")
+        stored.append([[t[4] for t in column] for column in columns])
+    assert stored[0] == stored[1]
