@@ -346,16 +346,37 @@ class CloningLoss:
         self.teacher = teacher
         self.weights = label_weights(config.action_weights)
         self.generator = th.Generator().manual_seed(seed)
-        self._observations: list[th.Tensor] = []
-        self._actions: list[th.Tensor] = []
-        if demonstrations is not None:
-            self._observations.append(th.as_tensor(demonstrations[0]))
-            self._actions.append(th.as_tensor(demonstrations[1]))
-
-    @property
-    def labelled(self) -> int:
+        # The labelled states in order (the demonstrations, then each rollout's), rows [:labelled]
+        # of storage that grows by half when full: a rollout's states are copied into place, where
+        # joining the pool anew for every update copied all of it each time (30 ms for R29's
+        # 280,000 demonstrations, 5 % of a fine-tune's update and rollout on 2026-12-24's host).
+        self._states: th.Tensor | None = None
+        self._labels: th.Tensor | None = None
+        self.labelled = 0
         """States the loss draws from."""
-        return sum(len(a) for a in self._actions)
+        if demonstrations is not None:
+            self._append(th.as_tensor(demonstrations[0]), th.as_tensor(demonstrations[1]))
+
+    def labelled_states(self) -> tuple[th.Tensor, th.Tensor]:
+        """(states, labels) the loss draws from, in the order they came (views, not copies)."""
+        if self._states is None:
+            return th.empty(0), th.empty(0, dtype=th.int64)
+        return self._states[:self.labelled], self._labels[:self.labelled]
+
+    def _append(self, states: th.Tensor, labels: th.Tensor) -> None:
+        stop = self.labelled + len(labels)
+        if self._states is None or stop > len(self._labels):
+            capacity = max(stop, len(self._labels) * 3 // 2 if self._labels is not None else 0)
+            grown_states = th.empty((capacity, *states.shape[1:]),
+                                    dtype=states.dtype if self._states is None else self._states.dtype)
+            grown_labels = th.empty(capacity, dtype=th.int64)
+            if self._states is not None:
+                grown_states[:self.labelled] = self._states[:self.labelled]
+                grown_labels[:self.labelled] = self._labels[:self.labelled]
+            self._states, self._labels = grown_states, grown_labels
+        self._states[self.labelled:stop] = states
+        self._labels[self.labelled:stop] = labels
+        self.labelled = stop
 
     def weight_at(self, step: int) -> float:
         """The loss's weight at the learner's agent step ``step`` (constant, or linear to 0)."""
@@ -373,14 +394,11 @@ class CloningLoss:
         states = observations.reshape(-1, observations.shape[-1]).astype(np.float32)
         if labels is None:
             labels = teacher_labels(self.teacher, states)
-        self._observations.append(th.as_tensor(states))
-        self._actions.append(th.as_tensor(np.asarray(labels, dtype=np.int64).reshape(len(states))))
+        self._append(th.as_tensor(states), th.as_tensor(np.asarray(labels, dtype=np.int64).reshape(len(states))))
 
     def loss(self, policy) -> th.Tensor:
         """The weighted cross-entropy of ``policy`` on a fresh random batch of labelled states."""
-        if len(self._actions) > 1:  # one tensor to draw from, joined once per update
-            self._observations, self._actions = [th.cat(self._observations)], [th.cat(self._actions)]
-        observations, actions = self._observations[0], self._actions[0]
+        observations, actions = self.labelled_states()
         batch = th.randint(0, len(actions), (self.config.batch_size,), generator=self.generator)
         log_prob = policy.get_distribution(observations[batch]).log_prob(actions[batch])
         return weighted_cross_entropy(log_prob, actions[batch], self.weights)

@@ -269,11 +269,29 @@ def test_the_cloning_loss_labels_every_rollout_state_with_the_teachers_action(ma
     rollouts = model.num_timesteps // (32 * len(env.possible_agents))
     assert rollouts == 2 and model.cloning.labelled == rollouts * 32 * len(env.possible_agents)
     last = model.rollout_buffer.observations.reshape(-1, model.rollout_buffer.observations.shape[-1])
-    states, labels = model.cloning._observations[-1].numpy(), model.cloning._actions[-1]
+    states, labels = (t[-len(last):] for t in model.cloning.labelled_states())
+    states = states.numpy()
     assert np.array_equal(np.unique(states, axis=0), np.unique(last, axis=0)) and len(states) == len(last)
     expected = teacher.act(dict(enumerate(states)))
     assert labels.tolist() == [expected[i] for i in range(len(states))]
     assert len(set(labels.tolist())) > 1
+
+
+def test_the_cloning_pool_keeps_every_labelled_state_in_order_as_it_grows():
+    """The demonstrations, then each rollout's states, in order, whatever the pool's storage does."""
+    rng = np.random.default_rng(0)
+    demos = (rng.normal(size=(10, 3)).astype(np.float32), rng.integers(0, 3, 10))
+    loss = CloningLoss(CloningConfig(weight=1.0, batch_size=8), demos, teacher=object())
+    parts = [demos]
+    for n in (4, 7, 20, 1):
+        states = rng.normal(size=(n, 1, 3)).astype(np.float32)  # (steps, columns, obs), as a rollout buffer holds them
+        labels = rng.integers(0, 3, (n, 1))
+        loss.add_rollout(states, labels=labels)  # labels made elsewhere (rollout workers)
+        parts.append((states.reshape(-1, 3), labels.reshape(-1)))
+        got_states, got_labels = loss.labelled_states()
+        assert np.array_equal(got_states.numpy(), np.concatenate([p[0] for p in parts]))
+        assert got_labels.tolist() == np.concatenate([p[1] for p in parts]).tolist()
+    assert loss.labelled == 42
 
 
 def test_the_cloning_weight_follows_its_schedule_and_the_loss_is_a_weighted_mean():
