@@ -31,11 +31,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
-from threadpoolctl import threadpool_limits
 
 from arena.splits import draw_training_seed
 from egos.inference import Sampler
-from egos.threads import torch_threads
+from egos.threads import numpy_blas, torch_threads
 
 
 class SpacesOnlyVecEnv(VecEnv):
@@ -169,8 +168,8 @@ class ColumnCollector(EpisodeDriver):
         # The critic's values, one batched pass per column, on one BLAS thread: OpenBLAS splits a
         # product of a few hundred rows between its threads and then rounds some values otherwise,
         # so a rollout worker (one thread, egos.threads.one_thread_per_worker) and the learner's own
-        # process would store other values for the same drive.
-        with threadpool_limits(1, user_api="blas"):
+        # process would store other values for the same drive. numpy's BLAS alone (see numpy_blas).
+        with numpy_blas().limit(limits=1):
             for k, column in enumerate(columns):
                 values = sample.values(np.stack([t[0] for t in column]))
                 columns[k] = [(o, a, r, s, v, lp) for (o, a, r, s, lp), v in zip(column, values)]

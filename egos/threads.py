@@ -18,15 +18,18 @@ and those threads spin-wait after the product, on the core the other worker driv
 more threads, so the one product whose values are kept, the rollout collector's batched critic
 pass (``egos.marl.ColumnCollector.collect``), runs on one BLAS thread in every process, the
 learner's own included: a worker and the learner store the same values for the same drive.
+Only numpy's BLAS is pinned (:func:`numpy_blas`).
 """
 from __future__ import annotations
 
 import contextlib
 import os
 from collections.abc import Iterator
+from pathlib import Path
 
+import numpy as np
 import torch as th
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 
 @contextlib.contextmanager
@@ -40,8 +43,22 @@ def torch_threads(n: int | None) -> Iterator[None]:
         th.set_num_threads(before)
 
 
+def numpy_blas() -> ThreadpoolController:
+    """The thread pool of numpy's own BLAS (the library in numpy's package or its wheel's
+    ``numpy.libs``), as a threadpoolctl selection; ``.limit(limits=1)`` pins it, as a context or for
+    good. Other BLAS builds in the process are left alone: libsumo's wheel ships two OpenBLAS builds
+    of its own, and setting the thread count of one of them also set torch's OpenMP thread count
+    (measured on 2026-12-24), which the learners set themselves. A numpy linked to a BLAS elsewhere
+    gives an empty selection, and the limit does nothing."""
+    controller = ThreadpoolController()
+    root = Path(np.__file__).parent
+    homes = (f"{root}{os.sep}", f"{root}.libs{os.sep}")
+    return controller.select(filepath=[info["filepath"] for info in controller.info()
+                                       if info["user_api"] == "blas" and info["filepath"].startswith(homes)])
+
+
 def one_thread_per_worker() -> None:
-    """Pin this process's torch and BLAS thread pools to one thread each, for the rest of its life
-    (call it first thing in a worker process; see the module docstring)."""
+    """Pin this process's torch and numpy BLAS thread pools to one thread each, for the rest of its
+    life (call it first thing in a worker process; see the module docstring)."""
     th.set_num_threads(1)
-    threadpool_limits(1, user_api="blas")
+    numpy_blas().limit(limits=1)

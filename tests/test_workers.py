@@ -69,7 +69,7 @@ def test_workers_label_their_states_as_the_learner_would(make_env):
     for given in (labels, None):
         pool = CloningLoss(CloningConfig(weight=1.0, teacher="cam_trusting@D"), None, teacher=teacher)
         pool.add_rollout(observations, labels=given)
-        pools.append((pool._observations[0], pool._actions[0]))
+        pools.append(pool.labelled_states())
     assert th.equal(pools[0][0], pools[1][0]) and th.equal(pools[0][1], pools[1][1])
 
 
