@@ -26,11 +26,13 @@ from arena.stats import paired_difference
 HERE = Path(__file__).parent
 
 
-def episode_counts(frame, policy: str) -> tuple[np.ndarray, np.ndarray]:
-    """(episode seeds, collisions per episode) of ``policy``, in seed order."""
-    drives = frame[frame.policy == policy]
-    per_episode = drives.groupby("seed").outcome.apply(lambda o: int((o == "collision").sum()))
-    return per_episode.index.to_numpy(), per_episode.to_numpy()
+def drives_by_episode(frame, policy: str) -> tuple[np.ndarray, np.ndarray]:
+    """(episode seeds, collided) of ``policy``: ``collided`` is (episodes, egos) booleans, one row per episode."""
+    drives = frame[frame.policy == policy].sort_values(["seed", "agent"])
+    seeds = drives.seed.to_numpy()
+    egos = int(drives.groupby("seed").size().iloc[0])
+    assert len(seeds) % egos == 0 and (seeds.reshape(-1, egos) == seeds[::egos, None]).all(), "equal egos per episode"
+    return seeds[::egos], (drives.outcome == "collision").to_numpy().reshape(-1, egos)
 
 
 def main(argv=None) -> dict:
@@ -42,10 +44,10 @@ def main(argv=None) -> dict:
     out = {}
     for seed in (0, 1):
         frame = read_records(HERE / f"honest_w03_s{seed}" / "records")
-        seeds, ego = episode_counts(frame, "ego@g2")
-        control_seeds, control = episode_counts(frame, "control_honest@g2")
+        seeds, ego = drives_by_episode(frame, "ego@g2")
+        control_seeds, control = drives_by_episode(frame, "control_honest@g2")
         assert np.array_equal(seeds, control_seeds), "the two egos must share their episodes"
-        drives = 2 * len(seeds)
+        drives = ego.size
         passes = not_worse = 0
         interval_draws = min(args.draws, 1000)  # the interval costs more per draw
         for k in range(args.draws):
@@ -53,9 +55,8 @@ def main(argv=None) -> dict:
             if ego[pick].sum() <= control[pick].sum():
                 passes += 1
             if k < interval_draws:
-                league = np.repeat(ego[pick], 2) > np.tile([0, 1], args.episodes)  # per drive, as counts per episode
-                base = np.repeat(control[pick], 2) > np.tile([0, 1], args.episodes)
-                d = paired_difference(list(league), list(base), list(np.repeat(seeds[pick], 2)))
+                clusters = np.repeat(seeds[pick], ego.shape[1])  # the drives of one episode share its traffic
+                d = paired_difference(list(ego[pick].ravel()), list(control[pick].ravel()), list(clusters))
                 not_worse += d["low"] <= 0.0
         out[seed] = {"ego_rate": ego.sum() / drives, "control_rate": control.sum() / drives,
                      "check_passes": passes / args.draws, "interval_reaches_zero": not_worse / interval_draws}
