@@ -213,9 +213,8 @@ class CamTrustingEgo:
         if not agents:
             return {}
         frames = self._junction_frames(np.stack([observations[a].reshape(-1, self.n_fields) for a in agents]))
-        if self.ego_frame:  # rows of Python floats, one observation at a time (see _junction_frames)
-            return {agent: self._decide(frame.tolist()) for agent, frame in zip(agents, frames)}
-        return {agent: self._decide(frame) for agent, frame in zip(agents, frames)}
+        # an ego-frame observation as rows of Python floats, one at a time (see _junction_frames)
+        return {agent: self._decide(frame.tolist() if self.ego_frame else frame) for agent, frame in zip(agents, frames)}
 
     # -- reading the observation -------------------------------------------------------------------
     def _junction_frames(self, batch: np.ndarray) -> np.ndarray:
