@@ -122,13 +122,6 @@ class CloningConfig:
     """An ego policy name (``egos.policies``, e.g. "cam_trusting@D") that labels every rollout state."""
     demonstrations: bool = True
     """Draw also from the demonstrations stored with the ``init`` checkpoint (``egos.warm_start``)."""
-    demonstration_share: float | None = None
-    """With both a teacher and demonstrations: the share of each batch drawn from the
-    demonstrations, the rest from the teacher's labels on rollout states, so that neither case
-    drowns the other as the rollouts pile up (a teacher that waits only under attack, whose
-    waiting spilled into honest traffic without honest demonstrations, and was diluted by the
-    demonstrations' larger count with them: results/fig2/recipe_probe rounds 5-7). None: uniform
-    over every labelled state, each source in proportion to its count."""
     action_weights: tuple[float, ...] | None = None
     """Cost-sensitive cloning: per action (speed up, keep, slow down) the weight of a state whose
     label it is (a weighted mean, so the loss keeps its scale); None: all 1."""
@@ -138,10 +131,6 @@ class CloningConfig:
         _require(self.decay_steps >= 0, "decay_steps", f"must be >= 0, got {self.decay_steps}")
         _require(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
         check_action_weights(self.action_weights, "action_weights")
-        share = self.demonstration_share
-        _require(share is None or 0 < share < 1, "demonstration_share", f"must be in (0, 1) or null, got {share}")
-        _require(share is None or (self.teacher is not None and self.demonstrations), "demonstration_share",
-                 "needs both a teacher and demonstrations to share the batch between")
 
 
 def check_labelled_states(learner: "LearnerConfig", section: str, *, init_given: bool) -> None:
@@ -367,8 +356,6 @@ class CloningLoss:
         """States the loss draws from."""
         if demonstrations is not None:
             self._append(th.as_tensor(demonstrations[0]), th.as_tensor(demonstrations[1]))
-        self.demonstration_rows = self.labelled
-        """Rows [:demonstration_rows] of the pool are the demonstrations, the rest the teacher's labels."""
 
     def labelled_states(self) -> tuple[th.Tensor, th.Tensor]:
         """(states, labels) the loss draws from, in the order they came (views, not copies)."""
@@ -409,19 +396,9 @@ class CloningLoss:
             labels = teacher_labels(self.teacher, states)
         self._append(th.as_tensor(states), th.as_tensor(np.asarray(labels, dtype=np.int64).reshape(len(states))))
 
-    def batch_rows(self) -> th.Tensor:
-        """The pool's rows of one batch: uniform, or ``demonstration_share`` of them from the
-        demonstrations and the rest from the teacher's labels (uniform while there are none)."""
-        size, share, demos = self.config.batch_size, self.config.demonstration_share, self.demonstration_rows
-        if share is None or not 0 < demos < self.labelled:
-            return th.randint(0, self.labelled, (size,), generator=self.generator)
-        from_demos = round(size * share)
-        return th.cat([th.randint(0, demos, (from_demos,), generator=self.generator),
-                       th.randint(demos, self.labelled, (size - from_demos,), generator=self.generator)])
-
     def loss(self, policy) -> th.Tensor:
         """The weighted cross-entropy of ``policy`` on a fresh random batch of labelled states."""
         observations, actions = self.labelled_states()
-        batch = self.batch_rows()
+        batch = th.randint(0, len(actions), (self.config.batch_size,), generator=self.generator)
         log_prob = policy.get_distribution(observations[batch]).log_prob(actions[batch])
         return weighted_cross_entropy(log_prob, actions[batch], self.weights)

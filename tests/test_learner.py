@@ -294,30 +294,6 @@ def test_the_cloning_pool_keeps_every_labelled_state_in_order_as_it_grows():
     assert loss.labelled == 42
 
 
-def test_a_demonstration_share_splits_each_cloning_batch_between_the_two_sources():
-    """With demonstration_share, each batch takes that share from the demonstrations whatever the
-    pool's counts; uniform while no rollout has been labelled; and a share needs both sources."""
-    rng = np.random.default_rng(0)
-    demos = (rng.normal(size=(1000, 3)).astype(np.float32), rng.integers(0, 3, 1000))
-    loss = CloningLoss(CloningConfig(weight=1.0, batch_size=40, teacher="cam_trusting@D", demonstration_share=0.25),
-                       demos, teacher=object())
-    assert (loss.batch_rows() < 1000).all()  # only demonstrations so far
-    loss.add_rollout(rng.normal(size=(10, 1, 3)).astype(np.float32), labels=rng.integers(0, 3, (10, 1)))
-    for _ in range(5):
-        rows = loss.batch_rows()
-        assert len(rows) == 40 and int((rows < 1000).sum()) == 10 and int((rows >= 1000).sum()) == 30
-        assert int(rows.max()) < 1010
-    uniform = CloningLoss(CloningConfig(weight=1.0, batch_size=4000), demos, teacher=object())
-    uniform.add_rollout(rng.normal(size=(10, 1, 3)).astype(np.float32), labels=rng.integers(0, 3, (10, 1)))
-    assert int((uniform.batch_rows() >= 1000).sum()) < 200  # about 1 % of the rows, in proportion
-    for bad, reason in (({"demonstration_share": 1.0, "teacher": "cam_trusting@D"}, "must be in"),
-                        ({"demonstration_share": 0.5}, "needs both a teacher and demonstrations"),
-                        ({"demonstration_share": 0.5, "teacher": "cam_trusting@D", "demonstrations": False},
-                         "needs both")):
-        with pytest.raises(ConfigError, match=f"learner.cloning.demonstration_share: {reason}"):
-            load_config(None, {"learner.cloning": {"weight": 1.0, **bad}})
-
-
 def test_the_cloning_weight_follows_its_schedule_and_the_loss_is_a_weighted_mean():
     demos = (np.zeros((4, 2), np.float32), np.zeros(4, np.int64))
     constant = CloningLoss(CloningConfig(weight=2.0), demos)
