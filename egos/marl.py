@@ -116,6 +116,9 @@ class ColumnCollector(EpisodeDriver):
         self.slots = {agent: k for k, agent in enumerate(parallel_env.possible_agents)}
         self._starts: dict[str, bool] = {}
         self.ep_info_buffer: list[dict] = []
+        # numpy's BLAS, found once: finding it scans the process's libraries (about 2 ms), limiting
+        # the kept selection around each collect costs about 8 µs (2026-12-24's host)
+        self._numpy_blas = numpy_blas()
 
     def _new_episode(self) -> None:
         super()._new_episode()
@@ -169,7 +172,7 @@ class ColumnCollector(EpisodeDriver):
         # product of a few hundred rows between its threads and then rounds some values otherwise,
         # so a rollout worker (one thread, egos.threads.one_thread_per_worker) and the learner's own
         # process would store other values for the same drive. numpy's BLAS alone (see numpy_blas).
-        with numpy_blas().limit(limits=1):
+        with self._numpy_blas.limit(limits=1):
             for k, column in enumerate(columns):
                 values = sample.values(np.stack([t[0] for t in column]))
                 columns[k] = [(o, a, r, s, v, lp) for (o, a, r, s, lp), v in zip(column, values)]
