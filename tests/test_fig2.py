@@ -140,3 +140,23 @@ def test_the_crossed_bootstrap_widens_with_the_spread_between_training_seeds():
     assert crossed_bootstrap(apart) == (mean, low_apart, high_apart)  # seeded: the same interval again
     with pytest.raises(ValueError, match="gaps"):
         crossed_bootstrap(np.array([[1.0, np.nan]]))
+
+
+def test_the_acceptance_power_script_resamples_the_figure_that_the_report_measures(tmp_path):
+    """results/fig2/acceptance_power.py: on the records, its ratio is the report's; on a sweep whose
+    pi_0.3 halves pi_0 far below the edge, every redraw holds the figure."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "results" / "fig2" / "acceptance_power.py"
+    spec = importlib.util.spec_from_file_location("acceptance_power", path)
+    power = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(power)
+    folder = fake_sweep(tmp_path / "plain", sweep_outcomes())
+    reported = json.loads(write_report(folder, None, tmp_path / "out").with_name("summary.json").read_text())["acceptance"]
+    result = power.main(["--sweep", str(folder), "--draws", "50"])
+    assert result["ratio"] == pytest.approx(reported["collision_ratio"]) and reported["holds"]
+    for draws in ("fresh test episodes", "fresh training seeds too"):
+        assert 0.0 <= result[draws]["both"] <= result[draws]["ratio_clause"] <= 1.0
+    assert result["fresh test episodes"]["both"] > 0.9  # pi_0.3 at a fifth of pi_0's collisions (0.2)
+    assert power.main(["--sweep", str(folder), "--draws", "50"]) == result  # seeded
