@@ -288,7 +288,8 @@ def outcome_rates(outcomes: dict, seeds: list[int], split: str) -> dict:
 
 
 def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, gamma: float,
-                   reward_scale: float = 1.0, tune_seeds: list[int] = ()) -> tuple[dict, Demonstrations]:
+                   reward_scale: float = 1.0, tune_seeds: list[int] = (),
+                   prior: Demonstrations | None = None) -> tuple[dict, Demonstrations]:
     """Clone ``teacher`` into the SB3 actor-critic ``policy`` on ``env`` per ``config``: teacher
     demonstrations, a fit, then ``dagger_rounds`` rounds of clone-driven, teacher-labelled episodes
     and a refit on everything. Episode seeds come from ``seed``'s own stream. Returns the summary:
@@ -297,7 +298,9 @@ def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, 
     agreement, and ``clone_s``, the seconds until the clone was made. With ``tune_seeds`` the
     teacher and the final clone (both greedy) also drive those episodes, on the same workers,
     and ``tune`` holds their outcome rates. With ``config.runtime.workers`` above 1 the workers
-    build their own teacher from ``config.teacher``, so ``teacher`` must be that one."""
+    build their own teacher from ``config.teacher``, so ``teacher`` must be that one. ``prior``:
+    labelled states from before (a refit's: the warm start's own), joined to the teacher's new
+    ones before the first fit and kept with them; ``transitions`` counts both."""
     rng = np.random.default_rng([seed, 1])  # the episodes' seeds, drawn in order whoever drives them
     started = time.perf_counter()
     with contextlib.ExitStack() as stack:
@@ -319,6 +322,8 @@ def fit_to_teacher(policy, env, teacher, config: WarmStartConfig, *, seed: int, 
         with tqdm(total=config.episodes, desc=f"demonstrations ({config.teacher})", unit="episode") as bar:
             demos = collect(config.episodes, bar)
         teacher_outcomes = demos.outcomes
+        if prior is not None:
+            demos = prior + demos
         stats = clone(policy, demos, config, seed=seed)
         rounds = []
         for round_index in range(config.dagger_rounds):

@@ -8,7 +8,9 @@ Seed by seed (``seeds``), so that a sweep stopped part-way leaves whole seeds be
   with that seed inside the sweep), which every pi of the seed starts from (and, with
   ``train.learner.cloning.weight`` > 0, whose stored demonstrations its cloning term draws from);
 * pi_0 (sigma_train 0: honest traffic), shared by every adversary kind, and one pi per kind of
-  ``train_kinds`` and sigma_train > 0, trained against that kind alone;
+  ``train_kinds`` and sigma_train > 0, trained against that kind alone (with ``refit_teacher``,
+  each from its own refit of the seed's clone to that teacher on its training traffic,
+  ``<pi>-refit/``);
 * every pi, and the seed's clone itself, driven at every test cell (``egos.evaluate.cells``: honest traffic, then each kind
   of ``test_kinds`` at each sigma_test > 0), on the same evaluation seeds for every pi and every
   training seed, so that any two policies compare drive by drive.
@@ -37,7 +39,7 @@ from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
 from egos.learner import check_labelled_states
-from egos.policies import record_name
+from egos.policies import check_policy, record_name
 from egos.tables import write_tables
 from egos.train import TrainConfig, train
 
@@ -71,6 +73,15 @@ class SweepConfig:
     eval_workers: int = 1
     """Processes that drive the evaluation cells side by side (speed only: each cell's records
     are the same whichever process drives it)."""
+    refit_teacher: str = ""
+    """"": every pi starts from its seed's clone. An ego policy name (e.g. a teacher that acts on
+    the misbehaviour checks): before its PPO, each pi's start is that clone fitted again to this
+    teacher's labels on the pi's own training traffic (``refit_episodes`` of the teacher's
+    drives there, joined to the clone's stored demonstrations; the warm start's fit settings,
+    its DAgger rounds included; ``egos.warm_start``'s refit), so a defence that needs more than
+    PPO's small steps to learn is in the policy before PPO starts."""
+    refit_episodes: int = 600
+    """Teacher episodes of each pi's refit, on its training traffic (train-split seeds)."""
 
     def __post_init__(self) -> None:
         _require(bool(self.name) and "/" not in self.name, "name", "must be a non-empty folder name")
@@ -86,10 +97,22 @@ class SweepConfig:
                  "needs a kind for the sigma_train values above 0")
         check_labelled_states(self.train.learner, "train.learner.",
                               init_given=bool(self.warm_start) or self.train.learner.init is not None)
+        _require(self.refit_episodes >= 1, "refit_episodes", f"must be >= 1, got {self.refit_episodes}")
+        if self.refit_teacher:
+            _require(bool(self.warm_start), "refit_teacher", "refits each seed's clone: it needs a warm_start")
+            try:
+                check_policy(self.refit_teacher)
+            except ValueError as exc:
+                raise ConfigError(f"refit_teacher: {exc}") from None
+            _require(self.refit_teacher != "sumo_driver", "refit_teacher",
+                     "sumo_driver drives itself: its actions cannot be labels")
         if self.warm_start:
             _require(self.train.learner.init is None, "train.learner.init",
                      f"must be null with a warm_start (each seed starts from its own clone), got {self.train.learner.init!r}")
             warm = self.warm_start_config()
+            _require(not self.refit_teacher or warm.value_coef == 0, "refit_teacher",
+                     f"needs the warm start's value_coef 0 ({self.warm_start}: {warm.value_coef}): a refit fits "
+                     "no values, the clone's stored demonstrations carrying no returns")
             for section in ("observation", "misbehaviour"):
                 _require(getattr(warm.env, section) == getattr(self.train.env, section), f"train.env.{section}",
                          f"must be the warm start's ({self.warm_start}: {config_to_dict(getattr(warm.env, section))}); "
@@ -188,6 +211,25 @@ def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -
     return str(checkpoint), round(time.time() - started, 1)
 
 
+def pi_refit(sweep: SweepConfig, sweep_dir: Path, pi: PolicyPlan, init: str, log) -> tuple[str, float | None]:
+    """pi's start with ``refit_teacher``: its seed's clone ``init`` refitted on pi's training
+    traffic, made once (``sweep_dir/<pi>-refit/``); returns its checkpoint and the seconds it
+    took (None when an earlier sitting made it)."""
+    from egos.warm_start import make_warm_start
+
+    run_dir = sweep_dir / f"{pi.folder}-refit"
+    checkpoint = run_dir / "checkpoint"
+    if (checkpoint / "meta.json").is_file() and (run_dir / "summary.json").is_file():  # summary: written last
+        log(f"{pi.folder}: refit made, skipped")
+        return str(checkpoint), None
+    log(f"{pi.folder}: refit of its clone to {sweep.refit_teacher}")
+    started = time.time()
+    config = dataclasses.replace(sweep.warm_start_config(pi.seed), teacher=sweep.refit_teacher,
+                                 episodes=sweep.refit_episodes, env=policy_config(sweep, pi).env, tune_episodes=0)
+    make_warm_start(config, run_dir=run_dir, init=init)
+    return str(checkpoint), round(time.time() - started, 1)
+
+
 def _drive_one(item) -> tuple[str, float]:
     """One evaluation cell, driven and recorded: its key and wall time [s]."""
     key, (checkpoint, sigma, kind, seeds, scenario, sweep_dir) = item
@@ -237,7 +279,12 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
         for pi in policy_plan(sweep, seed):
             started = time.time()
             run_dir = sweep_dir / pi.folder
-            config = policy_config(sweep, pi, init)
+            start = init
+            if sweep.refit_teacher and init is not None:
+                start, seconds = pi_refit(sweep, sweep_dir, pi, init, log)
+                if seconds is not None:
+                    wall[f"{pi.folder}-refit"] = seconds
+            config = policy_config(sweep, pi, start)
             checkpoint = final_checkpoint(run_dir, config.budget)
             if checkpoint is None:
                 log(f"training {pi.folder}")

@@ -15,10 +15,17 @@ the clone greedily on ``tune_episodes`` episodes of the tune split, and writes
 * ``config.json`` (the resolved config) and ``summary.json`` (the same figures).
 
 A sweep's policies or a league's seeds then share one clone instead of cloning again each.
+
+A *refit* (``make_warm_start(..., init=CHECKPOINT)``) starts from a warm start's checkpoint
+instead of fresh weights and joins that checkpoint's stored demonstrations to the teacher's new
+ones before the first fit, so the policy learns the new teacher's labels on the new traffic
+(another teacher, adversaries in the env) without forgetting the states it was cloned on. The
+sweep's ``refit_teacher`` makes one per pi from its seed's clone (``egos.sweep``).
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -26,12 +33,12 @@ from pathlib import Path
 import numpy as np
 
 import arena
-from arena.config import load_config_file
+from arena.config import ConfigError, _require, load_config_file
 from arena.splits import split_seeds
 from egos.checkpoint import save_checkpoint
-from egos.learner import make_learner, save_demonstrations
+from egos.learner import load_demonstrations, make_learner, save_demonstrations
 from egos.policies import make_policy
-from egos.pretrain import WarmStartConfig, fit_to_teacher
+from egos.pretrain import Demonstrations, WarmStartConfig, fit_to_teacher
 from egos.threads import torch_threads
 from egos.train import start_run
 
@@ -41,8 +48,18 @@ def load_warm_start_config(path: str | Path | None, overrides: dict | None = Non
     return load_config_file(WarmStartConfig, path, overrides)
 
 
-def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None) -> Path:
-    """Run the warm start of ``config``; returns the clone's checkpoint folder."""
+def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_dir: str | Path | None = None,
+                    init: str | Path | None = None) -> Path:
+    """Run the warm start of ``config``; returns the clone's checkpoint folder. ``init``: a warm
+    start's checkpoint to refit (see the module docstring) instead of fresh weights."""
+    prior = None
+    if init is not None:
+        _require(config.value_coef == 0, "value_coef",
+                 "must be 0 for a refit: the init's stored demonstrations carry no returns to fit values to")
+        stored = load_demonstrations(init)
+        if stored is None:
+            raise ConfigError(f"{init}: a refit needs a checkpoint with stored demonstrations (a warm start's)")
+        prior = Demonstrations(stored[0], stored[1], np.zeros(len(stored[1]), dtype=np.float32), {})
     run_dir, resolved = start_run("warm-start", config, out, run_dir)
     started = time.time()
     env = arena.parallel_env(config=config.env)
@@ -50,16 +67,20 @@ def make_warm_start(config: WarmStartConfig, out: str | Path = "runs", *, run_di
     with torch_threads(1):
         try:
             layout = env.layout.describe()
-            model = make_learner(config.learner, env, seed=config.seed, layout=layout)
+            learner = config.learner if init is None else dataclasses.replace(config.learner, init=str(init))
+            model = make_learner(learner, env, seed=config.seed, layout=layout)
             policy = model.policy
             teacher = make_policy(config.teacher, env, np.random.default_rng(config.seed))
             tune_seeds = split_seeds("tune", config.tune_episodes) if config.tune_episodes else []
             stats, demos = fit_to_teacher(policy, env, teacher, config, seed=config.seed, gamma=config.learner.gamma,
-                                          reward_scale=config.learner.ppo.reward_scale, tune_seeds=tune_seeds)
+                                          reward_scale=config.learner.ppo.reward_scale, tune_seeds=tune_seeds,
+                                          prior=prior)
         finally:
             env.close()
     tune = stats["tune"]
     summary = {"teacher": config.teacher, "episodes": config.episodes, **stats, "wall_s": round(time.time() - started, 1)}
+    if init is not None:
+        summary["refit_of"] = {"checkpoint": str(init), "transitions": len(prior.actions)}
 
     def attach(folder: Path) -> dict:
         if not config.store_demonstrations:

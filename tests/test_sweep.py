@@ -85,11 +85,11 @@ def test_an_evaluation_of_a_checkpoint_that_cannot_see_a_lie_fails_before_drivin
 OBSERVATION = {"extra_fields": ["heading", "signals", "present"]}
 
 
-def seeded_sweep(tmp_path, **fields):
-    """Two training seeds, two kinds, a tiny warm start per seed."""
+def seeded_sweep(tmp_path, warm_fields=None, **fields):
+    """Two training seeds, two kinds, a tiny warm start per seed (``warm_fields`` added to its config)."""
     warm = tmp_path / "warm.json"
     warm.write_text(json.dumps({"teacher": "cam_trusting", "episodes": 2, "epochs": 1, "tune_episodes": 0,
-                                "env": {"observation": OBSERVATION}}))
+                                "env": {"observation": OBSERVATION}, **(warm_fields or {})}))
     return config_from_dict(SweepConfig, {
         "name": "seeded", "sigma_train": [0.0, 0.3], "train_kinds": ["active_evident", "passive_non_evident"],
         "sigma_test": [0.0], "test_kinds": [], "episodes": 1, "seeds": [3, 4], "warm_start": str(warm),
@@ -168,3 +168,56 @@ def test_cells_driven_by_two_processes_give_the_records_of_one(tmp_path):
     one, two = (r.drop(columns=["run"]).sort_values(key).reset_index(drop=True) for r in (one, two))
     assert len(one) == 16
     assert one.equals(two)
+
+
+def test_a_refit_starts_each_pi_from_its_clone_fitted_again_on_its_own_traffic(tmp_path):
+    import pytest
+
+    from arena.config import ConfigError
+    from egos.checkpoint import read_meta
+    from egos.learner import load_demonstrations
+
+    messages = []
+    sweep = seeded_sweep(tmp_path, {"value_coef": 0.0}, seeds=[3], train_kinds=["active_evident"],
+                         refit_teacher="cam_trusting@D", refit_episodes=2)
+    sweep_dir = run_sweep(sweep, tmp_path, log=messages.append)
+    clone = sweep_dir / "s3-warm-start" / "checkpoint"
+    stored = len(load_demonstrations(clone)[1])
+    for folder, sigma in (("s3-pi-sigma0", 0.0), ("s3-pi-active_evident-sigma0.3", 0.3)):
+        refit = sweep_dir / f"{folder}-refit"
+        summary = json.loads((refit / "summary.json").read_text())
+        assert summary["refit_of"] == {"checkpoint": str(clone), "transitions": stored}
+        assert summary["teacher"] == "cam_trusting@D" and summary["episodes"] == 2
+        # the clone's states, then the teacher's two new drives on the pi's traffic, all kept
+        assert len(load_demonstrations(refit / "checkpoint")[1]) == summary["transitions"] > stored
+        config = json.loads((refit / "config.json").read_text())
+        assert config["env"]["sigma"] == sigma and config["seed"] == 3 and config["tune_episodes"] == 0
+        pi = sweep_dir / folder / "checkpoints" / "step-000000064"
+        assert read_meta(pi)["config"]["learner"]["init"] == str(refit / "checkpoint")  # PPO starts from the refit
+    policies = json.loads((sweep_dir / "policies.json").read_text())
+    assert [p["checkpoint"] for p in policies if p["train_kind"] == "clone"] == ["s3-warm-start/checkpoint"]
+    assert {"s3-pi-sigma0-refit", "s3-pi-active_evident-sigma0.3-refit"} <= set(
+        json.loads((sweep_dir / "progress.json").read_text())["wall_s"])
+    messages.clear()
+    run_sweep(sweep, tmp_path, log=messages.append)
+    assert sum("refit made, skipped" in m for m in messages) == 2
+    with pytest.raises(ConfigError, match="refit_teacher: refits each seed's clone: it needs a warm_start"):
+        seeded_sweep(tmp_path, warm_start="", refit_teacher="cam_trusting@D")
+    with pytest.raises(ConfigError, match="refit_teacher: "):
+        seeded_sweep(tmp_path, refit_teacher="no_such_policy")
+    with pytest.raises(ConfigError, match="refit_episodes: must be >= 1"):
+        seeded_sweep(tmp_path, refit_episodes=0)
+    with pytest.raises(ConfigError, match=r"refit_teacher: needs the warm start's value_coef 0"):
+        seeded_sweep(tmp_path, refit_teacher="cam_trusting@D")  # the clone's stored states carry no returns
+    from egos.warm_start import load_warm_start_config, make_warm_start
+
+    from pathlib import Path
+
+    no_demonstrations = Path(__file__).resolve().parents[1] / "zoo" / "chosen_lies_s0_ego"
+    warm = load_warm_start_config(tmp_path / "warm.json", {"value_coef": 0.0})
+    with pytest.raises(ConfigError, match="a refit needs a checkpoint with stored demonstrations"):
+        make_warm_start(warm, run_dir=tmp_path / "refused", init=no_demonstrations)
+    with pytest.raises(ConfigError, match="value_coef: must be 0 for a refit"):
+        make_warm_start(load_warm_start_config(tmp_path / "warm.json", {"value_coef": 0.5}),
+                        run_dir=tmp_path / "refused", init=clone)
+    assert not (tmp_path / "refused").exists()
