@@ -277,13 +277,13 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
             # the clone itself is driven in every cell too: what fine-tuning changed, per kind
             trained.append((PolicyPlan(seed, "clone", 0.0), Path(init)))
         for pi in policy_plan(sweep, seed):
-            started = time.time()
             run_dir = sweep_dir / pi.folder
             start = init
             if sweep.refit_teacher and init is not None:
                 start, seconds = pi_refit(sweep, sweep_dir, pi, init, log)
                 if seconds is not None:
                     wall[f"{pi.folder}-refit"] = seconds
+            started = time.time()  # the pi's own training, its refit apart
             config = policy_config(sweep, pi, start)
             checkpoint = final_checkpoint(run_dir, config.budget)
             if checkpoint is None:
