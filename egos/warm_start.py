@@ -1,6 +1,6 @@
 """Make a warm start once, as a checkpoint that every learner can start from (``learner.init``).
 
-    python -m egos.warm_start --config configs/warm_start.json [--seed 0] [--out runs | --run-dir DIR]
+    python -m egos.warm_start --config configs/warm_start.json [--seed 0] [--out runs | --run-dir DIR] [--init CLONE]
 
 Clones the config's teacher (``WarmStartConfig``: teacher episodes, DAgger rounds, the fits;
 ``egos.pretrain``) into the actor-critic that ``learner.ppo`` describes, drives the teacher and
@@ -109,8 +109,10 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--out", default="runs", help="parent of a new warm-start-<time>-seed<n> folder")
     parser.add_argument("--run-dir", help="this folder instead (configs/fine_tune.json starts from "
                                           "runs/warm-start-teacher-d/checkpoint)")
+    parser.add_argument("--init", help="a warm start's checkpoint to refit (module docstring) instead of fresh weights")
     args = parser.parse_args(argv)
-    return make_warm_start(load_warm_start_config(args.config, {"seed": args.seed}), args.out, run_dir=args.run_dir)
+    return make_warm_start(load_warm_start_config(args.config, {"seed": args.seed}), args.out, run_dir=args.run_dir,
+                           init=args.init)
 
 
 if __name__ == "__main__":

@@ -209,14 +209,15 @@ def test_a_refit_starts_each_pi_from_its_clone_fitted_again_on_its_own_traffic(t
         seeded_sweep(tmp_path, refit_episodes=0)
     with pytest.raises(ConfigError, match=r"refit_teacher: needs the warm start's value_coef 0"):
         seeded_sweep(tmp_path, refit_teacher="cam_trusting@D")  # the clone's stored states carry no returns
-    from egos.warm_start import load_warm_start_config, make_warm_start
+    from egos.warm_start import load_warm_start_config, main, make_warm_start
 
     from pathlib import Path
 
     no_demonstrations = Path(__file__).resolve().parents[1] / "zoo" / "chosen_lies_s0_ego"
-    warm = load_warm_start_config(tmp_path / "warm.json", {"value_coef": 0.0})
+    refit = tmp_path / "refit.json"
+    refit.write_text(json.dumps({**json.loads((tmp_path / "warm.json").read_text()), "value_coef": 0.0}))
     with pytest.raises(ConfigError, match="a refit needs a checkpoint with stored demonstrations"):
-        make_warm_start(warm, run_dir=tmp_path / "refused", init=no_demonstrations)
+        main(["--config", str(refit), "--run-dir", str(tmp_path / "refused"), "--init", str(no_demonstrations)])
     with pytest.raises(ConfigError, match="value_coef: must be 0 for a refit"):
         make_warm_start(load_warm_start_config(tmp_path / "warm.json", {"value_coef": 0.5}),
                         run_dir=tmp_path / "refused", init=clone)
