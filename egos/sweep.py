@@ -193,41 +193,39 @@ def final_checkpoint(run_dir: Path, budget: int) -> Path | None:
     return run_dir / "checkpoints" / info["checkpoint"] if info["agent_steps"] >= budget else None
 
 
+def _warm_start_once(run_dir: Path, config, *, init: str | None, log, making: str, made: str) -> tuple[str, float | None]:
+    """``make_warm_start(config)`` into ``run_dir`` unless an earlier sitting finished it there;
+    returns its checkpoint and the seconds it took now (None if it was made before)."""
+    from egos.warm_start import make_warm_start
+
+    checkpoint = run_dir / "checkpoint"
+    if (checkpoint / "meta.json").is_file() and (run_dir / "summary.json").is_file():  # summary: written last
+        log(made)
+        return str(checkpoint), None
+    log(making)
+    started = time.time()
+    make_warm_start(config, run_dir=run_dir, init=init)
+    return str(checkpoint), round(time.time() - started, 1)
+
+
 def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -> tuple[str | None, float | None]:
     """The seed's warm-start clone (None without a warm start) and the seconds it took to make
     now (None if it was made before)."""
     if not sweep.warm_start:
         return None, None
-    from egos.warm_start import make_warm_start
-
-    run_dir = sweep_dir / f"s{seed}-warm-start"
-    checkpoint = run_dir / "checkpoint"
-    if (checkpoint / "meta.json").is_file() and (run_dir / "summary.json").is_file():  # summary: written last
-        log(f"warm start of seed {seed}: made, skipped")
-        return str(checkpoint), None
-    log(f"warm start of seed {seed}")
-    started = time.time()
-    make_warm_start(sweep.warm_start_config(seed), run_dir=run_dir)
-    return str(checkpoint), round(time.time() - started, 1)
+    return _warm_start_once(sweep_dir / f"s{seed}-warm-start", sweep.warm_start_config(seed), init=None, log=log,
+                            making=f"warm start of seed {seed}", made=f"warm start of seed {seed}: made, skipped")
 
 
 def pi_refit(sweep: SweepConfig, sweep_dir: Path, pi: PolicyPlan, init: str, log) -> tuple[str, float | None]:
     """pi's start with ``refit_teacher``: its seed's clone ``init`` refitted on pi's training
     traffic, made once (``sweep_dir/<pi>-refit/``); returns its checkpoint and the seconds it
     took (None when an earlier sitting made it)."""
-    from egos.warm_start import make_warm_start
-
-    run_dir = sweep_dir / f"{pi.folder}-refit"
-    checkpoint = run_dir / "checkpoint"
-    if (checkpoint / "meta.json").is_file() and (run_dir / "summary.json").is_file():  # summary: written last
-        log(f"{pi.folder}: refit made, skipped")
-        return str(checkpoint), None
-    log(f"{pi.folder}: refit of its clone to {sweep.refit_teacher}")
-    started = time.time()
     config = dataclasses.replace(sweep.warm_start_config(pi.seed), teacher=sweep.refit_teacher,
                                  episodes=sweep.refit_episodes, env=policy_config(sweep, pi).env, tune_episodes=0)
-    make_warm_start(config, run_dir=run_dir, init=init)
-    return str(checkpoint), round(time.time() - started, 1)
+    return _warm_start_once(sweep_dir / f"{pi.folder}-refit", config, init=init, log=log,
+                            making=f"{pi.folder}: refit of its clone to {sweep.refit_teacher}",
+                            made=f"{pi.folder}: refit made, skipped")
 
 
 def _drive_one(item) -> tuple[str, float]:
@@ -279,7 +277,7 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
         for pi in policy_plan(sweep, seed):
             run_dir = sweep_dir / pi.folder
             start = init
-            if sweep.refit_teacher and init is not None:
+            if sweep.refit_teacher:  # the config requires a warm start, so init is the seed's clone
                 start, seconds = pi_refit(sweep, sweep_dir, pi, init, log)
                 if seconds is not None:
                     wall[f"{pi.folder}-refit"] = seconds
