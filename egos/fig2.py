@@ -189,27 +189,38 @@ def hypothesis(frame: pd.DataFrame) -> dict:
     return out
 
 
+ACCEPTANCE_STEPS = {"step 1": "plain", "step 4": "robust"}
+"""Where the issue's acceptance figure is read: the pi_0.3 trained against active-evident
+adversaries of each variant, against that variant's pi_0 (step 1 is the plain reading, step 4
+the robust one; the report gives both and says which holds)."""
+
+
 def acceptance(frame: pd.DataFrame) -> dict:
-    """Issue 20's figure: step 1's pi_0.3 against its pi_0, at active-evident 0.3 and in honest traffic."""
+    """Issue 20's figure per variant: its pi_0.3 trained against active-evident adversaries against
+    its pi_0, at active-evident 0.3 and in honest traffic."""
+    return {step: acceptance_of(frame, variant) for step, variant in ACCEPTANCE_STEPS.items()}
+
+
+def acceptance_of(frame: pd.DataFrame, variant: str) -> dict:
     s = HEADLINE_SIGMA
     kind = KINDS[0]
-    plain = frame[frame.variant == "plain"]
-    if not ((plain.train_kind == kind) & np.isclose(plain.sigma_train, s)).any():
-        return {"measured": False}
-    pi_03, pi_0 = value_table(plain, "plain", kind, s, kind, s, "collision_rate"), \
-        value_table(plain, "plain", "honest", 0.0, kind, s, "collision_rate")
+    rows = frame[frame.variant == variant]
+    if not ((rows.train_kind == kind) & np.isclose(rows.sigma_train, s)).any():
+        return {"measured": False, "variant": variant}
+    pi_03, pi_0 = value_table(rows, variant, kind, s, kind, s, "collision_rate"), \
+        value_table(rows, variant, "honest", 0.0, kind, s, "collision_rate")
     hits = {"pi_0": estimate(pi_0), "pi_0.3": estimate(pi_03)}
-    honest = paired(value_table(plain, "plain", kind, s, "honest", 0.0, "success_rate"),
-                    value_table(plain, "plain", "honest", 0.0, "honest", 0.0, "success_rate"))
+    honest = paired(value_table(rows, variant, kind, s, "honest", 0.0, "success_rate"),
+                    value_table(rows, variant, "honest", 0.0, "honest", 0.0, "success_rate"))
     difference = paired(pi_03, pi_0)
     ratio = hits["pi_0.3"]["mean"] / hits["pi_0"]["mean"] if hits["pi_0"]["mean"] > 0 else math.nan
     clone = {}
-    if (plain.train_kind == "clone").any():  # context: what fine-tuning did to the start, each way
-        start = value_table(plain, "plain", "clone", 0.0, kind, s, "collision_rate")
+    if (rows.train_kind == "clone").any():  # context: what fine-tuning did to the start, each way
+        start = value_table(rows, variant, "clone", 0.0, kind, s, "collision_rate")
         clone = {"collisions": estimate(start), "pi_0.3_minus_clone": paired(pi_03, start),
                  "pi_0_minus_clone": paired(pi_0, start)}
-    return {"measured": True, "collisions": hits, "collision_ratio": ratio, "collision_difference": difference,
-            "honest_success_difference": honest, "clone": clone,
+    return {"measured": True, "variant": variant, "collisions": hits, "collision_ratio": ratio,
+            "collision_difference": difference, "honest_success_difference": honest, "clone": clone,
             "holds": bool(ratio <= 0.5 and difference["high"] < 0 and honest["mean"] >= -0.03)}
 
 
@@ -284,23 +295,25 @@ def markdown(result: dict) -> str:
         lines.append(f"| {sigma} | {_fmt(row['gain_passive'], True)} | {_fmt(row['gain_active'], True)} | "
                      f"{_fmt(row['difference'], True)} |")
     lines += ["", f"**Verdict at s = {HEADLINE_SIGMA:g}: {h['verdict']}.**", ""]
-    a = result["acceptance"]
-    lines += ["## Issue 20's acceptance figure: step 1's pi_0.3 against its pi_0", ""]
-    if a["measured"]:
+    lines += ["## Issue 20's acceptance figure: pi_0.3 trained against AE against its pi_0", "",
+              "Read in each variant: step 1 (plain) and step 4 (robust).", ""]
+    for step, a in result["acceptance"].items():
+        if not a["measured"]:
+            lines += [f"* {step} ({a['variant']}): not measured (no pi_0.3 against active-evident adversaries)"]
+            continue
         c = a["collisions"]
-        lines += [f"* collisions at AE {HEADLINE_SIGMA:g}: pi_0 {_fmt(c['pi_0'])}, pi_0.3 {_fmt(c['pi_0.3'])}; "
+        lines += [f"* {step} ({a['variant']}): **{'holds' if a['holds'] else 'fails'}**",
+                  f"  * collisions at AE {HEADLINE_SIGMA:g}: pi_0 {_fmt(c['pi_0'])}, pi_0.3 {_fmt(c['pi_0.3'])}; "
                   f"ratio {a['collision_ratio']:.3f} (at most 0.5 asked), paired difference "
                   f"{_fmt(a['collision_difference'], True)} (its interval below 0 asked)",
-                  f"* honest success, pi_0.3 minus pi_0: {_fmt(a['honest_success_difference'], True)} "
-                  "(at least -0.03 asked)", f"* **{'holds' if a['holds'] else 'fails'}**"]
+                  f"  * honest success, pi_0.3 minus pi_0: {_fmt(a['honest_success_difference'], True)} "
+                  "(at least -0.03 asked)"]
         if a["clone"]:
             k = a["clone"]
-            lines.append(f"* for context, the clone they both started from: {_fmt(k['collisions'])} at AE "
+            lines.append(f"  * for context, the clone they both started from: {_fmt(k['collisions'])} at AE "
                          f"{HEADLINE_SIGMA:g}; pi_0.3 minus the clone {_fmt(k['pi_0.3_minus_clone'], True)}, "
                          f"pi_0 minus the clone {_fmt(k['pi_0_minus_clone'], True)} (paired)")
-        lines.append("")
-    else:
-        lines += ["not measured (no plain pi_0.3 against active-evident adversaries)", ""]
+    lines.append("")
     lines += ["## Per training seed", "",
               "Means over the test episodes of one training seed (no interval), so the spread between seeds "
               "shows; a zoo checkpoint's figures are its seed's row.", ""]

@@ -78,7 +78,10 @@ def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_re
     assert hypothesis["by_sigma"]["0.3"]["gain_passive"]["mean"] == pytest.approx(0.4)
     assert hypothesis["by_sigma"]["0.3"]["gain_active"]["mean"] == pytest.approx(0.0)
     assert hypothesis["by_sigma"]["0.3"]["difference"]["low"] > 0 and hypothesis["verdict"] == "supported"
-    acceptance = summary["acceptance"]
+    acceptance = summary["acceptance"]["step 1"]
+    # the robust variant's pi_0.3 did not learn the active kind: step 4's reading fails
+    assert summary["acceptance"]["step 4"]["collision_ratio"] == pytest.approx(1.0)
+    assert summary["acceptance"]["step 4"]["holds"] is False
     assert acceptance["collision_ratio"] == pytest.approx(0.2) and acceptance["holds"] is True
     assert acceptance["collision_difference"]["mean"] == pytest.approx(-0.4)
     assert acceptance["honest_success_difference"]["mean"] == 0.0
@@ -89,7 +92,7 @@ def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_re
     assert step1["gains_over_clone"]["pi_0.3"]["AE 0.3"]["collision_rate"]["mean"] == pytest.approx(0.0)
     assert summary["steps"]["2"]["gains_over_clone"]["pi_0.3"]["PNE 0.3"]["collision_rate"]["mean"] == pytest.approx(-0.4)
     text = (tmp_path / "out" / "tables.md").read_text()
-    assert "**Verdict at s = 0.3: supported.**" in text and "* **holds**" in text
+    assert "**Verdict at s = 0.3: supported.**" in text and "* step 1 (plain): **holds**" in text and "* step 4 (robust): **fails**" in text
 
     robust_active = fake_sweep(tmp_path / "robust_active", sweep_outcomes(passive_learns=False))
     write_report(plain, robust_active, tmp_path / "out2")
@@ -153,10 +156,13 @@ def test_the_acceptance_power_script_resamples_the_figure_that_the_report_measur
     power = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(power)
     folder = fake_sweep(tmp_path / "plain", sweep_outcomes())
-    reported = json.loads(write_report(folder, None, tmp_path / "out").with_name("summary.json").read_text())["acceptance"]
+    reported = json.loads(write_report(folder, None, tmp_path / "out").with_name("summary.json").read_text())["acceptance"]["step 1"]
     result = power.main(["--sweep", str(folder), "--draws", "50"])
     assert result["ratio"] == pytest.approx(reported["collision_ratio"]) and reported["holds"]
     for draws in ("fresh test episodes", "fresh training seeds too"):
         assert 0.0 <= result[draws]["both"] <= result[draws]["ratio_clause"] <= 1.0
     assert result["fresh test episodes"]["both"] > 0.9  # pi_0.3 at a fifth of pi_0's collisions (0.2)
     assert power.main(["--sweep", str(folder), "--draws", "50"]) == result  # seeded
+    robust = fake_sweep(tmp_path / "robust", sweep_outcomes(active_learns=False))  # step 4's pi_0.3 as pi_0
+    step4 = power.main(["--sweep", str(robust), "--variant", "robust", "--draws", "50"])
+    assert step4["ratio"] == pytest.approx(1.0) and step4["fresh test episodes"]["ratio_clause"] == 0.0

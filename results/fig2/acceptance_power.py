@@ -1,8 +1,8 @@
 """How often issue 20's acceptance figure would hold by chance: resampled from the committed records.
 
-    .venv/bin/python results/fig2/acceptance_power.py [--draws 4000]
+    .venv/bin/python results/fig2/acceptance_power.py [--draws 4000] [--variant robust]
 
-The figure (``egos.fig2.acceptance``) holds when step 1's pi_0.3 collides with active-evident
+The figure (``egos.fig2.acceptance``) holds when step 1's pi_0.3 (``--variant robust``: step 4's) collides with active-evident
 adversaries at sigma 0.3 at most half as often as its pi_0 (the ratio of the means over the three
 training seeds and 200 test episodes), the paired interval lies below 0, and pi_0.3's honest
 success is at least pi_0's minus 0.03. On the committed test records it fails on the ratio alone
@@ -30,14 +30,14 @@ from egos.fig2 import HEADLINE_SIGMA, KINDS, load_sweep, value_table
 HERE = Path(__file__).parent
 
 
-def tables(folder: Path) -> dict[str, np.ndarray]:
+def tables(folder: Path, variant: str = "plain") -> dict[str, np.ndarray]:
     """Training seeds x test episodes of the four quantities the figure compares."""
-    plain = load_sweep(folder, "plain")
+    rows = load_sweep(folder, variant)
     kind, s = KINDS[0], HEADLINE_SIGMA
-    out = {"hits_pi03": value_table(plain, "plain", kind, s, kind, s, "collision_rate"),
-           "hits_pi0": value_table(plain, "plain", "honest", 0.0, kind, s, "collision_rate"),
-           "honest_pi03": value_table(plain, "plain", kind, s, "honest", 0.0, "success_rate"),
-           "honest_pi0": value_table(plain, "plain", "honest", 0.0, "honest", 0.0, "success_rate")}
+    out = {"hits_pi03": value_table(rows, variant, kind, s, kind, s, "collision_rate"),
+           "hits_pi0": value_table(rows, variant, "honest", 0.0, kind, s, "collision_rate"),
+           "honest_pi03": value_table(rows, variant, kind, s, "honest", 0.0, "success_rate"),
+           "honest_pi0": value_table(rows, variant, "honest", 0.0, "honest", 0.0, "success_rate")}
     seeds, episodes = out["hits_pi03"].index, out["hits_pi03"].columns
     for name, table in out.items():
         assert table.index.equals(seeds) and table.columns.equals(episodes), f"{name}: the seeds and episodes must match"
@@ -56,9 +56,11 @@ def holds(t: dict[str, np.ndarray], seeds: np.ndarray, episodes: np.ndarray) -> 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--draws", type=int, default=4000)
-    parser.add_argument("--sweep", default=str(HERE / "sweeps" / "fig2_plain"), help="the plain sweep's folder")
+    parser.add_argument("--sweep", default=None, help="the sweep's folder (default: the committed records of --variant)")
+    parser.add_argument("--variant", choices=("plain", "robust"), default="plain",
+                        help="plain: step 1's pi_0.3 (the default); robust: step 4's")
     args = parser.parse_args(argv)
-    t = tables(Path(args.sweep))
+    t = tables(Path(args.sweep or HERE / "sweeps" / f"fig2_{args.variant}"), args.variant)
     n_seeds, n_episodes = t["hits_pi03"].shape
     all_seeds, all_episodes = np.arange(n_seeds), np.arange(n_episodes)
     ratio_clause, honest_clause, ratio = holds(t, all_seeds, all_episodes)
