@@ -20,7 +20,9 @@ command again resumes it: a warm start or policy whose final checkpoint exists i
 again, an evaluation cell (policy, kind, sigma_test) already recorded in ``progress.json`` is
 not driven again, and a cell cut off by a kill is driven again from the start: its records are
 one part named after the cell, written when the cell is complete, so a second drive replaces
-rather than duplicates them. ``policies.json`` says which training seed, kind and sigma_train
+rather than duplicates them. A folder resumes only the recipe that started it: a config that
+differs from its ``config.json`` (other than in how many processes and threads it uses) is
+refused, naming the fields. ``policies.json`` says which training seed, kind and sigma_train
 each recorded policy name stands for (``egos.fig2`` reads it). At the end the per-policy
 sigma_train x sigma_test tables are written (``tables.md``, heatmaps).
 """
@@ -253,12 +255,44 @@ def _drive_cells(todo: list, workers: int):
         yield from pool.imap_unordered(_drive_one, todo)
 
 
+RESOURCE_FIELDS = ("eval_workers", "train.runtime.")
+"""Config fields that change how fast a sweep runs, not what it makes: a resumed sweep may change them."""
+
+
+def _flatten(value, prefix: str = "") -> dict:
+    if isinstance(value, dict):
+        return {k: v for key, item in value.items() for k, v in _flatten(item, f"{prefix}{key}.").items()}
+    return {prefix.rstrip("."): value}
+
+
+def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
+    """A sweep folder resumes only the recipe that started it: otherwise its records would mix two
+    recipes under one name. Refuses (a ConfigError naming the fields, before anything is written)
+    when the folder's ``config.json`` differs from ``sweep`` outside ``RESOURCE_FIELDS``; a field
+    that the stored config lacks (added to the code since) counts as its default. The warm-start
+    file is compared by its path, not its contents."""
+    stored_file = sweep_dir / "config.json"
+    if not stored_file.is_file():
+        return
+    # through JSON, as config.json was written, so that tuples and lists compare equal
+    stored = _flatten(json.loads(stored_file.read_text()))
+    wanted = _flatten(json.loads(json.dumps(config_to_dict(sweep))))
+    defaults = _flatten(json.loads(json.dumps(config_to_dict(SweepConfig(name=sweep.name)))))
+    stored = {**{k: v for k, v in defaults.items() if k not in stored}, **stored}
+    drift = sorted(key for key in stored.keys() | wanted.keys()
+                   if stored.get(key) != wanted.get(key) and not key.startswith(RESOURCE_FIELDS))
+    _require(not drift, ", ".join(drift),
+             f"differs from the config that started {sweep_dir} ({stored_file}); a resumed sweep keeps its "
+             "recipe, so give this one another name or another --out")
+
+
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
     """Seed by seed: the warm start, every pi, then every pi in every test cell, so a sweep
     stopped part-way leaves whole seeds behind. ``progress.json`` keeps the cells done and the
     wall time of each piece [s] (``wall_s``; a piece made in an earlier sitting keeps its time)."""
     check_visible_attacks(sweep)
     sweep_dir = Path(out) / f"sweep-{sweep.name}"
+    check_same_recipe(sweep_dir, sweep)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     _write_json(sweep_dir / "config.json", config_to_dict(sweep))
     progress_file = sweep_dir / "progress.json"

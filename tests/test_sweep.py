@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import json
 
-from arena.config import config_from_dict
+import pytest
+
+from arena.config import ConfigError, config_from_dict, config_to_dict
 from arena.records import read_records
 from egos.sweep import SweepConfig, run_sweep
 
@@ -30,6 +32,18 @@ def test_sweep_fills_the_table_and_resumes_without_redoing_work(tmp_path):
     assert sum("skipped" in m for m in messages) == 2  # no policy retrained
     assert len(read_records(sweep_dir / "records")) == 16  # no cell driven twice
     assert sorted(p.stat().st_mtime_ns for p in sweep_dir.rglob("weights.safetensors")) == checkpoints
+
+    # a changed recipe does not resume this sweep (its records would mix two recipes); resources may change
+    progress = (sweep_dir / "progress.json").read_bytes()
+    changed = config_to_dict(tiny_sweep())
+    changed["train"]["budget"], changed["sigma_test"] = 256, [0.0, 0.5]
+    with pytest.raises(ConfigError, match=r"sigma_test, train.budget: differs from the config that started"):
+        run_sweep(config_from_dict(SweepConfig, changed), tmp_path, log=messages.append)
+    assert (sweep_dir / "progress.json").read_bytes() == progress  # nothing lost
+    faster = config_to_dict(tiny_sweep())
+    faster["eval_workers"], faster["train"]["runtime"]["update_threads"] = 1, 2
+    run_sweep(config_from_dict(SweepConfig, faster), tmp_path, log=messages.append)
+    assert len(read_records(sweep_dir / "records")) == 16
 
 
 def test_a_cell_killed_before_it_was_recorded_is_driven_again_without_duplicates(tmp_path):
