@@ -166,3 +166,14 @@ def test_the_acceptance_power_script_resamples_the_figure_that_the_report_measur
     robust = fake_sweep(tmp_path / "robust", sweep_outcomes(active_learns=False))  # step 4's pi_0.3 as pi_0
     step4 = power.main(["--sweep", str(robust), "--variant", "robust", "--draws", "50"])
     assert step4["ratio"] == pytest.approx(1.0) and step4["fresh test episodes"]["ratio_clause"] == 0.0
+
+
+def test_the_committed_tables_are_what_the_committed_records_give(tmp_path):
+    """results/fig2/: its tables.md and summary.json are the regeneration command's output on the
+    committed sweep records, byte for byte (a hand edit, or records changed without regenerating, fail)."""
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[1] / "results" / "fig2"
+    write_report(results / "sweeps" / "fig2_plain", results / "sweeps" / "fig2_robust", tmp_path)
+    for name in ("tables.md", "summary.json"):
+        assert (tmp_path / name).read_bytes() == (results / name).read_bytes(), name
