@@ -177,8 +177,15 @@ def hypothesis(frame: pd.DataFrame) -> dict:
     out = {"by_sigma": {}}
     for sigma in sigmas:
         passive, active = _gain(frame, "robust", KINDS[1], sigma), _gain(frame, "robust", KINDS[0], sigma)
+        # the same in collisions, beside the verdict: E(pi) scores a drive that waits out its time
+        # as a crash, so a gain in E(pi) and a fall in collisions can part ways
+        hits_passive = _gain(frame, "robust", KINDS[1], sigma, "collision_rate")
+        hits_active = _gain(frame, "robust", KINDS[0], sigma, "collision_rate")
         out["by_sigma"][f"{sigma:g}"] = {"gain_passive": estimate(passive), "gain_active": estimate(active),
-                                        "difference": paired(passive, active)}
+                                        "difference": paired(passive, active),
+                                        "collisions_passive": estimate(hits_passive),
+                                        "collisions_active": estimate(hits_active),
+                                        "collisions_difference": paired(hits_passive, hits_active)}
     headline = out["by_sigma"].get(f"{HEADLINE_SIGMA:g}")
     if headline is None:
         out["verdict"] = "not measured (no robust policies of both kinds at sigma %g)" % HEADLINE_SIGMA
@@ -294,7 +301,15 @@ def markdown(result: dict) -> str:
     for sigma, row in h["by_sigma"].items():
         lines.append(f"| {sigma} | {_fmt(row['gain_passive'], True)} | {_fmt(row['gain_active'], True)} | "
                      f"{_fmt(row['difference'], True)} |")
-    lines += ["", f"**Verdict at s = {HEADLINE_SIGMA:g}: {h['verdict']}.**", ""]
+    lines += ["", f"**Verdict at s = {HEADLINE_SIGMA:g}: {h['verdict']}.**", "",
+              "The same in collisions (not the paper's measure; beside it because E(pi) scores a drive that "
+              "never crosses as a crash): each kind's change in collision rate, pi_s minus pi_0, and step 3's "
+              "minus step 4's. The hypothesis in these terms would have step 3's change below step 4's.", "",
+              "| s | collision change vs PNE (step 3) | vs AE (step 4) | difference |", "|---|---|---|---|"]
+    for sigma, row in h["by_sigma"].items():
+        lines.append(f"| {sigma} | {_fmt(row['collisions_passive'], True)} | {_fmt(row['collisions_active'], True)} | "
+                     f"{_fmt(row['collisions_difference'], True)} |")
+    lines.append("")
     lines += ["## Issue 20's acceptance figure: pi_0.3 trained against AE against its pi_0", "",
               "Read in each variant: step 1 (plain) and step 4 (robust).", ""]
     for step, a in result["acceptance"].items():

@@ -78,6 +78,9 @@ def test_the_report_measures_gains_the_hypothesis_and_the_acceptance_from_the_re
     assert hypothesis["by_sigma"]["0.3"]["gain_passive"]["mean"] == pytest.approx(0.4)
     assert hypothesis["by_sigma"]["0.3"]["gain_active"]["mean"] == pytest.approx(0.0)
     assert hypothesis["by_sigma"]["0.3"]["difference"]["low"] > 0 and hypothesis["verdict"] == "supported"
+    # in collisions: the passive kind's pi_0.3 cut its crashes by 0.4, the active kind's by none
+    assert hypothesis["by_sigma"]["0.3"]["collisions_passive"]["mean"] == pytest.approx(-0.4)
+    assert hypothesis["by_sigma"]["0.3"]["collisions_difference"]["mean"] == pytest.approx(-0.4)
     acceptance = summary["acceptance"]["step 1"]
     # the robust variant's pi_0.3 did not learn the active kind: step 4's reading fails
     assert summary["acceptance"]["step 4"]["collision_ratio"] == pytest.approx(1.0)
