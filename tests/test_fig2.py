@@ -180,3 +180,31 @@ def test_the_committed_tables_are_what_the_committed_records_give(tmp_path):
     write_report(results / "sweeps" / "fig2_plain", results / "sweeps" / "fig2_robust", tmp_path)
     for name in ("tables.md", "summary.json"):
         assert (tmp_path / name).read_bytes() == (results / name).read_bytes(), name
+
+
+def test_the_passive_harm_script_pairs_each_lie_with_the_truthful_drives(tmp_path):
+    """results/fig2/passive_harm.py: the lie's extra crashes on the same drives, and a run whose
+    drives are not the truthful run's is refused."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "results" / "fig2" / "passive_harm.py"
+    spec = importlib.util.spec_from_file_location("passive_harm", path)
+    harm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(harm)
+
+    def run(name, crashed, seeds=range(20)):
+        rows = [{"policy": "ego", "sigma": 0.3, "seed": seed, "agent": agent, "route": f"r{agent}", "sumo_seed": seed,
+                 "outcome": "collision" if (seed, agent) in crashed else "success", "dt": 0.0}
+                for seed in seeds for agent in ("ego_0", "ego_1")]
+        write_records(rows, tmp_path / name / "records")
+        return str(tmp_path / name)
+
+    truthful = run("none", {(0, "ego_0")})
+    stale = run("stale", {(0, "ego_0"), (1, "ego_0"), (2, "ego_1"), (3, "ego_0")})  # three more of 40 drives
+    text = harm.main(["--none", truthful, "--lie", f"stale={stale}"])
+    assert "| none (truthful) | 0.025 " in text
+    assert "| `stale` | 0.100 [" in text and "| +0.075 [" in text and "p 0.25 |" in text  # McNemar: 3 against 0
+    shifted = run("shifted", set(), seeds=range(1, 21))
+    with pytest.raises(ValueError, match="do not pair"):
+        harm.main(["--none", truthful, "--lie", f"shifted={shifted}"])
