@@ -7,8 +7,6 @@ against L31's control (a) at P29's lr 1e-4 (weight 0.3) on the same 1,000 tune d
 import importlib.util
 from pathlib import Path
 
-from arena.records import read_records
-from arena.stats import paired_difference
 
 HERE = Path(__file__).parent
 _spec = importlib.util.spec_from_file_location("l32_table", HERE.parent / "league_l32" / "honest_table.py")
@@ -17,21 +15,14 @@ _spec.loader.exec_module(l32)
 
 
 def main() -> str:
-    lines = ["| ego | drives | honest collisions | honest success |", "|---|---|---|---|"]
-    paired = []
+    lines, paired = [], []
     for seed in (0, 1):
-        base = read_records(HERE.parent / "league_l31" / f"honest_w03_s{seed}" / "records")
-        base = base[base.policy == "control_honest@g2"].sort_values(["seed", "agent"]).reset_index(drop=True)
+        base = l32.drives(f"../league_l31/honest_w03_s{seed}", policy="control_honest@g2")
         arm = l32.drives(f"../league_l33/honest_lr3e-5_s{seed}")
         lines += [l32.line(f"league seed {seed}, control (a), lr 1e-4 (P29; L31)", base),
                   l32.line(f"league seed {seed}, control (a), lr 3e-5", arm)]
-        assert arm.seed.equals(base.seed) and arm.agent.equals(base.agent) and arm.route.equals(base.route), "the same drives"
-        d = paired_difference(list(arm.outcome == "collision"), list(base.outcome == "collision"), list(arm.seed))
-        paired.append(f"league seed {seed}: lr 3e-5 minus lr 1e-4, collisions {d['difference']:+.3f} "
-                      f"[{d['low']:+.3f}, {d['high']:+.3f}] (McNemar p {d['mcnemar_p']:.2g})")
-    text = "\n".join(lines + [""] + paired)
-    print(text)
-    return text
+        paired.append(l32.paired_line(f"league seed {seed}: lr 3e-5 minus lr 1e-4", arm, base))
+    return l32.report(lines, paired)
 
 
 if __name__ == "__main__":
