@@ -7,7 +7,7 @@ same policy, episodes and split): ``--attack none`` makes every adversary tell t
 lie is compared with the same seeds' truthful adversaries (the same vehicles, routes and SUMO
 seeds; only the CAMs differ). Drives pair by (episode seed, ego); the pairing is checked (the same
 drives on both sides, each ego on the same route, the same SUMO seed). Prints a Markdown table: per row the collision
-and success rates with 95 % intervals clustered by episode, and each lie minus truthful with its
+and success rates with 95 % Wilson intervals clustered by episode (``arena.stats.rate_interval``), and each lie minus truthful with its
 clustered interval and McNemar's exact p (``arena.stats.paired_difference``).
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from arena.records import read_records
-from arena.stats import mean_interval, paired_difference
+from arena.stats import paired_difference, rate_interval
 
 
 def drives(folder: str | Path) -> pd.DataFrame:
@@ -34,8 +34,8 @@ def drives(folder: str | Path) -> pd.DataFrame:
 
 
 def _rate(values: pd.Series) -> str:
-    mean, low, high = mean_interval(values.to_numpy(dtype=float), values.index.get_level_values("seed").to_numpy())
-    return f"{mean:.3f} [{max(low, 0.0):.3f}, {min(high, 1.0):.3f}]"
+    rate, low, high = rate_interval(values.to_numpy(), values.index.get_level_values("seed").to_numpy())
+    return f"{rate:.3f} [{low:.3f}, {high:.3f}]"
 
 
 def _paired(a: pd.Series, b: pd.Series) -> str:
