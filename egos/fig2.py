@@ -77,11 +77,14 @@ def load_sweep(folder: str | Path, variant: str) -> pd.DataFrame:
         raise ValueError(f"{folder}: records of policies that policies.json does not name: {unknown[:3]}")
     drives = records.assign(test_kind=cell_of(records), sigma_test=records["sigma"],
                             dt=records["dt"].astype(float), collision=(records["outcome"] == "collision").astype(float),
-                            success=(records["outcome"] == "success").astype(float))
+                            success=(records["outcome"] == "success").astype(float),
+                            near_miss=(records["outcome"] == "near_miss").astype(float),
+                            timeout=(records["outcome"] == "timeout").astype(float))
     episodes = drives.groupby(["policy", "test_kind", "sigma_test", "seed"], as_index=False)[
-        ["dt", "collision", "success"]].mean()
+        ["dt", "collision", "success", "near_miss", "timeout"]].mean()
     episodes = episodes.rename(columns={"seed": "episode", "dt": "mean_dt", "collision": "collision_rate",
-                                        "success": "success_rate"})
+                                        "success": "success_rate", "near_miss": "near_miss_rate",
+                                        "timeout": "timeout_rate"})
     out = episodes.merge(policies[["policy", "seed", "train_kind", "sigma_train"]], on="policy")
     return out.assign(variant=variant)
 

@@ -208,3 +208,22 @@ def test_the_passive_harm_script_pairs_each_lie_with_the_truthful_drives(tmp_pat
     shifted = run("shifted", set(), seeds=range(1, 21))
     with pytest.raises(ValueError, match="do not pair"):
         harm.main(["--none", truthful, "--lie", f"shifted={shifted}"])
+
+
+def test_the_outcome_shares_script_splits_a_cell_by_policy_and_training_seed(tmp_path):
+    """results/fig2/outcome_shares.py: in a cell, each policy's share of every outcome, pooled and
+    per training seed (the fake sweep's egos only cross or crash)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "results" / "fig2" / "outcome_shares.py"
+    spec = importlib.util.spec_from_file_location("outcome_shares", path)
+    shares = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(shares)
+    folder = fake_sweep(tmp_path / "robust", sweep_outcomes())
+    text = shares.main(["--sweep", str(folder), "--kind", "active_evident", "--sigma", "0.3"])
+    assert "| honest 0 | all | 0.500 | 0.000 | 0.500 | 0.000 |" in text
+    assert "| active_evident 0.3 | 1 | 0.900 | 0.000 | 0.100 | 0.000 |" in text
+    assert "| clone 0 | honest" not in text and "| honest 0 | 0 |" in text
+    with pytest.raises(SystemExit):
+        shares.main(["--sweep", str(folder), "--kind", "active_evident", "--sigma", "0.1"])
