@@ -1,0 +1,47 @@
+"""L34's honest-traffic tables from the committed records, all on L31's 1,000 tune drives (seeds
+100,200-100,699), read with L32's table helpers:
+
+* the dose: control (a) after 50,000, 100,000 and 150,000 agent steps (its ``ego@g0``-``ego@g2``),
+  for L33's lr-3e-5 controls and L32's weight-1.0 controls (the ``ego@g2`` rows are those folders'
+  own records);
+* the probe: control (a) with the clone's action weights [1, 1, 3] in its cloning term, paired
+  drive by drive against L31's weight-0.3 controls (a).
+
+    .venv/bin/python results/league_l34/honest_table.py
+"""
+import importlib.util
+from pathlib import Path
+
+
+HERE = Path(__file__).parent
+OWN = f"../{HERE.name}"  # L32's helpers read folders relative to league_l32/
+_spec = importlib.util.spec_from_file_location("l32_table", HERE.parent / "league_l32" / "honest_table.py")
+l32 = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(l32)
+
+DOSE = {  # arm: (its steps-50k and -100k records here, its 150k records)
+    "lr3e-5": ("L33's lr 3e-5", "../league_l33/honest_lr3e-5_s{seed}"),
+    "w1": ("L32's weight 1.0", "../league_l32/honest_base_s{seed}"),
+}
+
+
+def main() -> str:
+    lines, paired = [], []
+    for seed in (0, 1):
+        for arm, (label, final) in DOSE.items():
+            for generation, steps in ((0, "50k"), (1, "100k")):
+                frame = l32.drives(f"{OWN}/dose_{arm}_s{seed}", policy=f"control_honest@g{generation}")
+                lines.append(l32.line(f"league seed {seed}, control (a), {label}, {steps} steps", frame))
+            lines.append(l32.line(f"league seed {seed}, control (a), {label}, 150k steps", l32.drives(final.format(seed=seed))))
+    probe = [seed for seed in (0, 1) if (HERE / f"honest_aw_s{seed}").exists()]
+    for seed in probe:
+        base = l32.drives(f"../league_l31/honest_w03_s{seed}", policy="control_honest@g2")
+        arm = l32.drives(f"{OWN}/honest_aw_s{seed}")
+        lines += [l32.line(f"league seed {seed}, control (a), P29 (weight 0.3; L31)", base),
+                  l32.line(f"league seed {seed}, control (a), action weights [1, 1, 3]", arm)]
+        paired.append(l32.paired_line(f"league seed {seed}: action weights minus P29", arm, base))
+    return l32.report(lines, paired)
+
+
+if __name__ == "__main__":
+    main()
