@@ -2,10 +2,10 @@
 100,200-100,699), read with L32's table helpers:
 
 * the dose: control (a) after 50,000, 100,000 and 150,000 agent steps (its ``ego@g0``-``ego@g2``),
-  for L33's lr-3e-5 controls and L32's weight-1.0 controls (the ``ego@g2`` rows are those folders'
+  for L33's lr-3e-5 controls, L32's weight-1.0 controls and L34's own (the ``ego@g2`` rows are those folders'
   own records);
-* the probe: control (a) with the clone's action weights [1, 1, 3] in its cloning term, paired
-  drive by drive against L31's weight-0.3 controls (a).
+* the probes (``PROBES``): control (a) with one change each to P29's learner, paired drive by
+  drive against L31's weight-0.3 controls (a).
 
     .venv/bin/python results/league_l34/honest_table.py
 """
@@ -22,6 +22,13 @@ _spec.loader.exec_module(l32)
 DOSE = {  # arm: (its steps-50k and -100k records here, its 150k records)
     "lr3e-5": ("L33's lr 3e-5", "../league_l33/honest_lr3e-5_s{seed}"),
     "w1": ("L32's weight 1.0", "../league_l32/honest_base_s{seed}"),
+    "aw": ("L34's action weights", "../league_l34/honest_aw_s{seed}"),
+}
+
+
+PROBES = {  # folder (per league seed): the probe's change to P29's control (a)
+    "honest_aw": "action weights [1, 1, 3] (L34)",
+    "honest_aw_w1": "action weights and weight 1.0 (L34b)",
 }
 
 
@@ -33,13 +40,14 @@ def main() -> str:
                 frame = l32.drives(f"{OWN}/dose_{arm}_s{seed}", policy=f"control_honest@g{generation}")
                 lines.append(l32.line(f"league seed {seed}, control (a), {label}, {steps} steps", frame))
             lines.append(l32.line(f"league seed {seed}, control (a), {label}, 150k steps", l32.drives(final.format(seed=seed))))
-    probe = [seed for seed in (0, 1) if (HERE / f"honest_aw_s{seed}").exists()]
-    for seed in probe:
+    for seed in (0, 1):
         base = l32.drives(f"../league_l31/honest_w03_s{seed}", policy="control_honest@g2")
-        arm = l32.drives(f"{OWN}/honest_aw_s{seed}")
-        lines += [l32.line(f"league seed {seed}, control (a), P29 (weight 0.3; L31)", base),
-                  l32.line(f"league seed {seed}, control (a), action weights [1, 1, 3]", arm)]
-        paired.append(l32.paired_line(f"league seed {seed}: action weights minus P29", arm, base))
+        lines.append(l32.line(f"league seed {seed}, control (a), P29 (weight 0.3; L31)", base))
+        for folder, label in PROBES.items():
+            if (HERE / f"{folder}_s{seed}").exists():
+                arm = l32.drives(f"{OWN}/{folder}_s{seed}")
+                lines.append(l32.line(f"league seed {seed}, control (a), {label}", arm))
+                paired.append(l32.paired_line(f"league seed {seed}: {label} minus P29", arm, base))
     return l32.report(lines, paired)
 
 
