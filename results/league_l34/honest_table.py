@@ -29,6 +29,8 @@ DOSE = {  # arm: (its steps-50k and -100k records here, its 150k records)
 PROBES = {  # folder (per league seed): the probe's change to P29's control (a)
     "honest_aw": "action weights [1, 1, 3] (L34)",
     "honest_aw_w1": "action weights and weight 1.0 (L34b)",
+    "honest_g": "gamma 0.999 (L34c, arm 1)",
+    "honest_gaw": "gamma 0.999, action weights and weight 1.0 (L34c, arm 2)",
 }
 
 
