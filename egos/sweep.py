@@ -219,13 +219,17 @@ def seed_warm_start(sweep: SweepConfig, sweep_dir: Path, seed: int, log=print) -
                             making=f"warm start of seed {seed}", made=f"warm start of seed {seed}: made, skipped")
 
 
+def refit_config(sweep: SweepConfig, pi: PolicyPlan):
+    """The warm-start config of pi's refit: the seed's warm start with ``refit_teacher``, on pi's training traffic."""
+    return dataclasses.replace(sweep.warm_start_config(pi.seed), teacher=sweep.refit_teacher,
+                               episodes=sweep.refit_episodes, env=policy_config(sweep, pi).env, tune_episodes=0)
+
+
 def pi_refit(sweep: SweepConfig, sweep_dir: Path, pi: PolicyPlan, init: str, log) -> tuple[str, float | None]:
     """pi's start with ``refit_teacher``: its seed's clone ``init`` refitted on pi's training
     traffic, made once (``sweep_dir/<pi>-refit/``); returns its checkpoint and the seconds it
     took (None when an earlier sitting made it)."""
-    config = dataclasses.replace(sweep.warm_start_config(pi.seed), teacher=sweep.refit_teacher,
-                                 episodes=sweep.refit_episodes, env=policy_config(sweep, pi).env, tune_episodes=0)
-    return _warm_start_once(sweep_dir / f"{pi.folder}-refit", config, init=init, log=log,
+    return _warm_start_once(sweep_dir / f"{pi.folder}-refit", refit_config(sweep, pi), init=init, log=log,
                             making=f"{pi.folder}: refit of its clone to {sweep.refit_teacher}",
                             made=f"{pi.folder}: refit made, skipped")
 
@@ -259,31 +263,65 @@ RESOURCE_FIELDS = ("eval_workers", "train.runtime.")
 """Config fields that change how fast a sweep runs, not what it makes: a resumed sweep may change them."""
 
 
-def _flatten(value, prefix: str = "") -> dict:
-    if isinstance(value, dict):
-        return {k: v for key, item in value.items() for k, v in _flatten(item, f"{prefix}{key}.").items()}
-    return {prefix.rstrip("."): value}
+def _by_field(data: dict, default, default_json: dict, prefix: str = "") -> dict:
+    """``data`` (a config as written to JSON) as {dotted field path: value}, following the fields
+    of the dataclass instance ``default`` (``default_json``: it, as written to JSON): a nested
+    config is followed into, any other value (a mapping such as an adversary mix included) is one
+    value; a field that ``data`` lacks takes its default, and a key of ``data`` that is no field
+    of the code's is kept, under its own path, so that it counts as a difference."""
+    out = {}
+    names = [f.name for f in dataclasses.fields(default)]
+    for name in names:
+        nested = getattr(default, name)
+        if dataclasses.is_dataclass(nested) and isinstance(data.get(name, {}), dict):
+            out.update(_by_field(data.get(name, {}), nested, default_json[name], f"{prefix}{name}."))
+        else:
+            out[prefix + name] = data.get(name, default_json[name])
+    out.update({prefix + name: data[name] for name in data.keys() - set(names)})
+    return out
+
+
+def _drift(stored: dict, wanted, resources: tuple[str, ...]) -> list[str]:
+    """The fields in which config ``stored`` (read from a run's ``config.json``) differs from the
+    config object ``wanted``, outside the ``resources`` prefixes (see :func:`_by_field`)."""
+    default = type(wanted)(**({"name": wanted.name} if hasattr(wanted, "name") else {}))
+    default_json = json.loads(json.dumps(config_to_dict(default)))
+    # both sides through JSON, as config.json was written, so that tuples and lists compare equal
+    stored = _by_field(json.loads(json.dumps(stored)), default, default_json)
+    wanted = _by_field(json.loads(json.dumps(config_to_dict(wanted))), default, default_json)
+    return sorted(key for key in stored.keys() | wanted.keys()
+                  if stored.get(key) != wanted.get(key) and not key.startswith(resources))
 
 
 def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
     """A sweep folder resumes only the recipe that started it: otherwise its records would mix two
     recipes under one name. Refuses (a ConfigError naming the fields, before anything is written)
-    when the folder's ``config.json`` differs from ``sweep`` outside ``RESOURCE_FIELDS``; a field
-    that the stored config lacks (added to the code since) counts as its default. The warm-start
-    file is compared by its path, not its contents."""
+    when the folder's ``config.json`` differs from ``sweep`` outside ``RESOURCE_FIELDS``, or when a
+    warm start or refit already made in it was made from another warm-start config than the one
+    ``sweep.warm_start`` names now (the file may have been edited since: its path alone says
+    nothing), outside its ``runtime`` fields. A field that a stored config lacks (added to the
+    code since) counts as its default."""
     stored_file = sweep_dir / "config.json"
     if not stored_file.is_file():
         return
-    # through JSON, as config.json was written, so that tuples and lists compare equal
-    stored = _flatten(json.loads(stored_file.read_text()))
-    wanted = _flatten(json.loads(json.dumps(config_to_dict(sweep))))
-    defaults = _flatten(json.loads(json.dumps(config_to_dict(SweepConfig(name=sweep.name)))))
-    stored = {**{k: v for k, v in defaults.items() if k not in stored}, **stored}
-    drift = sorted(key for key in stored.keys() | wanted.keys()
-                   if stored.get(key) != wanted.get(key) and not key.startswith(RESOURCE_FIELDS))
+    drift = _drift(json.loads(stored_file.read_text()), sweep, RESOURCE_FIELDS)
     _require(not drift, ", ".join(drift),
              f"differs from the config that started {sweep_dir} ({stored_file}); a resumed sweep keeps its "
              "recipe, so give this one another name or another --out")
+    if not sweep.warm_start:
+        return
+    for seed in sweep.seeds:
+        made = {f"s{seed}-warm-start": sweep.warm_start_config(seed)}
+        if sweep.refit_teacher:
+            made.update({f"{pi.folder}-refit": refit_config(sweep, pi) for pi in policy_plan(sweep, seed)})
+        for folder, config in made.items():
+            written = sweep_dir / folder / "config.json"
+            if not (sweep_dir / folder / "summary.json").is_file():  # not finished: it is made again anyway
+                continue
+            drift = _drift(json.loads(written.read_text()), config, ("runtime.",))
+            _require(not drift, f"warm_start ({sweep.warm_start}): {', '.join(drift)}",
+                     f"differs from the config that made {sweep_dir / folder} ({written}); a resumed sweep keeps "
+                     "its warm starts, so give this one another name or another --out")
 
 
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:

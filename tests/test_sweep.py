@@ -236,3 +236,23 @@ def test_a_refit_starts_each_pi_from_its_clone_fitted_again_on_its_own_traffic(t
         make_warm_start(load_warm_start_config(tmp_path / "warm.json", {"value_coef": 0.5}),
                         run_dir=tmp_path / "refused", init=clone)
     assert not (tmp_path / "refused").exists()
+
+
+def test_a_sweep_does_not_resume_over_a_warm_start_made_from_another_version_of_its_file(tmp_path):
+    """The warm-start file is named by its path, so an edit to it would mix clones of two recipes in
+    one sweep: a resume compares each finished warm start's own config with the file's contents now
+    (its runtime fields may change), and refuses, naming the field, before anything is written."""
+    sweep = seeded_sweep(tmp_path, seeds=[3], train_kinds=["active_evident"], sigma_train=[0.0])
+    sweep_dir = run_sweep(sweep, tmp_path, log=lambda m: None)
+    progress = (sweep_dir / "progress.json").read_bytes()
+    warm = tmp_path / "warm.json"
+    recipe = json.loads(warm.read_text())
+    warm.write_text(json.dumps({**recipe, "episodes": 3}))
+    with pytest.raises(ConfigError, match=r"warm_start \(.*warm.json\): episodes: differs from the config that made "
+                                          r".*s3-warm-start"):
+        run_sweep(sweep, tmp_path, log=lambda m: None)
+    assert (sweep_dir / "progress.json").read_bytes() == progress  # nothing lost
+    warm.write_text(json.dumps({**recipe, "runtime": {"workers": 1}}))  # how fast, not what
+    messages = []
+    run_sweep(sweep, tmp_path, log=messages.append)
+    assert any("warm start of seed 3: made, skipped" in m for m in messages)
