@@ -125,9 +125,15 @@ class CloningConfig:
     action_weights: tuple[float, ...] | None = None
     """Cost-sensitive cloning: per action (speed up, keep, slow down) the weight of a state whose
     label it is (a weighted mean, so the loss keeps its scale); None: all 1."""
+    focal_gamma: float = 0.0
+    """Focal weighting (Lin et al., 2017): each drawn state also weighs (1 - p)^focal_gamma, p the
+    policy's probability of the teacher's label there (not differentiated), in the same weighted
+    mean; so the pull goes to the states where the policy has left its teacher, which in a
+    fine-tune are rare (results/league.md L34). 0: plain cross-entropy."""
 
     def __post_init__(self) -> None:
         _require(self.weight >= 0, "weight", f"must be >= 0, got {self.weight}")
+        _require(self.focal_gamma >= 0, "focal_gamma", f"must be >= 0, got {self.focal_gamma}")
         _require(self.decay_steps >= 0, "decay_steps", f"must be >= 0, got {self.decay_steps}")
         _require(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
         check_action_weights(self.action_weights, "action_weights")
@@ -320,13 +326,17 @@ def label_weights(action_weights: tuple[float, ...] | None) -> th.Tensor | None:
     return None if action_weights is None else th.tensor(action_weights, dtype=th.float32)
 
 
-def weighted_cross_entropy(log_prob: th.Tensor, actions: th.Tensor, weights: th.Tensor | None) -> th.Tensor:
+def weighted_cross_entropy(log_prob: th.Tensor, actions: th.Tensor, weights: th.Tensor | None,
+                           focal_gamma: float = 0.0) -> th.Tensor:
     """The cloning loss: minus the mean log-probability of the teacher's ``actions``, each
-    weighted by its action's weight (a weighted mean, so the loss keeps its scale)."""
-    if weights is None:
+    weighted by its action's weight and, with ``focal_gamma``, by (1 - p)^focal_gamma (p the
+    label's probability, a constant here): a weighted mean, so the loss keeps its scale."""
+    if weights is None and focal_gamma == 0:
         return -log_prob.mean()
-    w = weights[actions]
-    return -(w * log_prob).sum() / w.sum()
+    w = th.ones_like(log_prob) if weights is None else weights[actions]
+    if focal_gamma:
+        w = w * (1.0 - log_prob.detach().exp()).clamp(min=0.0) ** focal_gamma
+    return -(w * log_prob).sum() / w.sum().clamp(min=1e-12)
 
 
 def teacher_labels(teacher, states: np.ndarray) -> np.ndarray:
@@ -401,4 +411,4 @@ class CloningLoss:
         observations, actions = self.labelled_states()
         batch = th.randint(0, len(actions), (self.config.batch_size,), generator=self.generator)
         log_prob = policy.get_distribution(observations[batch]).log_prob(actions[batch])
-        return weighted_cross_entropy(log_prob, actions[batch], self.weights)
+        return weighted_cross_entropy(log_prob, actions[batch], self.weights, self.config.focal_gamma)

@@ -307,6 +307,19 @@ def test_the_cloning_weight_follows_its_schedule_and_the_loss_is_a_weighted_mean
     for bad in ([1.0, 2.0], [1.0, 0.0, 1.0]):
         with pytest.raises(ConfigError, match="learner.cloning.action_weights: must be three positive"):
             load_config(None, {"learner.cloning.action_weights": bad})
+    # focal weighting: a state whose label the policy already gives p = 0.5 weighs (1 - 0.5)^2,
+    # one at p = 0.125 weighs (0.875)^2; the weights multiply the action weights, in a weighted mean
+    focal = th.tensor([1.0, 2.0, 5.0]) * (1 - log_prob.exp()) ** 2
+    assert th.isclose(weighted_cross_entropy(log_prob, labels, th.tensor([1.0, 2.0, 5.0]), 2.0),
+                      -(log_prob * focal).sum() / focal.sum())
+    # the focal weights are constants: the gradient is the weighted mean's, nothing through (1 - p)
+    logits = th.zeros(3, 3, requires_grad=True)
+    chosen = th.log_softmax(logits, dim=1).gather(1, labels[:, None]).squeeze(1)
+    weighted_cross_entropy(chosen, labels, None, 2.0).backward()
+    assert th.allclose(logits.grad.sum(), th.tensor(0.0), atol=1e-6)
+    assert th.allclose(logits.grad[0, 0], th.tensor(-(1 - 1 / 3) / 3))   # -(1 - p) / n at equal weights
+    with pytest.raises(ConfigError, match="learner.cloning.focal_gamma: must be >= 0"):
+        load_config(None, {"learner.cloning.focal_gamma": -1.0})
 
 
 def test_runtime_is_its_own_section_and_threads_are_scoped(make_env, monkeypatch, tmp_path):
