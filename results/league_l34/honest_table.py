@@ -31,6 +31,8 @@ PROBES = {  # folder (per league seed): the probe's change to P29's control (a)
     "honest_aw_w1": "action weights and weight 1.0 (L34b)",
     "honest_g": "gamma 0.999 (L34c, arm 1)",
     "honest_gaw": "gamma 0.999, action weights and weight 1.0 (L34c, arm 2)",
+    "honest_f": "focal gamma 2 (L34d, arm 1)",
+    "honest_faw": "focal gamma 2, action weights and weight 1.0 (L34d, arm 2)",
 }
 
 
