@@ -9,6 +9,7 @@ in the error. :func:`config_to_dict` writes the resolved config next to every ru
 from __future__ import annotations
 
 import collections.abc
+import copy
 import dataclasses
 import difflib
 import json
@@ -431,7 +432,8 @@ def read_config_file(path: str | Path | None) -> dict:
 
 def load_config_file(cls: type, path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> Any:
     """``cls`` from a JSON config file (or its defaults, for None) with ``overrides``: dotted
-    field -> value (e.g. ``learner.ppo.n_steps``; a None value is skipped)."""
+    field -> value (e.g. ``learner.ppo.n_steps``; a None value is skipped). The caller's values
+    are copied, so a later dotted key never writes into a section the caller passed."""
     data = read_config_file(path)
     for key, value in (overrides or {}).items():
         if value is None:
@@ -440,7 +442,7 @@ def load_config_file(cls: type, path: str | Path | None, overrides: Mapping[str,
         target = data
         for section in sections:
             target = target.setdefault(section, {})
-        target[field] = value
+        target[field] = copy.deepcopy(value)
     return config_from_dict(cls, data)
 
 

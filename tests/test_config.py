@@ -96,3 +96,14 @@ def test_bad_render_mode():
 def test_config_round_trips_through_plain_data():
     config = arena.make_config(n_egos=3, channel={"loss_prob": 0.1}, observation={"extra_fields": ["present"]})
     assert config_from_dict(EnvConfig, arena.config_to_dict(config)) == config
+
+
+def test_dotted_overrides_never_write_into_a_section_the_caller_passed():
+    """``load_config_file`` with a section and a dotted key into it: the config has both, and the
+    caller's own dict is left as it was (it is often a module constant shared by many calls)."""
+    from arena.config import load_config_file
+
+    channel = {"loss_prob": 0.1}
+    config = load_config_file(EnvConfig, None, {"channel": channel, "channel.latency_s": 0.2})
+    assert (config.channel.loss_prob, config.channel.latency_s) == (0.1, 0.2)
+    assert channel == {"loss_prob": 0.1}
