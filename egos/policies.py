@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from arena.config import ConfigError
 from egos.checkpoint import CheckpointError, LearnedEgo, checkpoint_name, observation_env, read_meta
 from egos.rule_based import REQUIRED_OBSERVATION, CamTrustingEgo, params_from, preset_params
 from egos.scripted import KeepSpeedEgo, RandomEgo, SumoDriverEgo
@@ -97,6 +98,14 @@ def check_policy(spec: str) -> tuple[str, dict[str, Any]]:
             raise CheckpointError(f"policy: {name} is not a checkpoint folder (no meta.json)")
         raise ValueError(f"policy: unknown ego policy {name!r}; choose from {list(POLICIES)} or a checkpoint folder")
     return name, params
+
+
+def require_policy(spec: str, field: str) -> tuple[str, dict[str, Any]]:
+    """:func:`check_policy` for a config field: its ValueError as a ConfigError naming ``field``."""
+    try:
+        return check_policy(spec)
+    except ValueError as exc:
+        raise ConfigError(f"{field}: {exc}") from None
 
 
 def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, Any] | None = None):

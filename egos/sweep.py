@@ -41,7 +41,7 @@ from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
 from egos.learner import check_labelled_states
-from egos.policies import check_policy, record_name
+from egos.policies import record_name, require_policy
 from egos.tables import write_tables
 from egos.train import TrainConfig, train
 
@@ -102,10 +102,7 @@ class SweepConfig:
         _require(self.refit_episodes >= 1, "refit_episodes", f"must be >= 1, got {self.refit_episodes}")
         if self.refit_teacher:
             _require(bool(self.warm_start), "refit_teacher", "refits each seed's clone: it needs a warm_start")
-            try:
-                check_policy(self.refit_teacher)
-            except ValueError as exc:
-                raise ConfigError(f"refit_teacher: {exc}") from None
+            require_policy(self.refit_teacher, "refit_teacher")
             _require(self.refit_teacher != "sumo_driver", "refit_teacher",
                      "sumo_driver drives itself: its actions cannot be labels")
         if self.warm_start:
@@ -281,10 +278,10 @@ def _by_field(data: dict, default, default_json: dict, prefix: str = "") -> dict
     return out
 
 
-def _drift(stored: dict, wanted, resources: tuple[str, ...]) -> list[str]:
+def _drift(stored: dict, wanted, default, resources: tuple[str, ...]) -> list[str]:
     """The fields in which config ``stored`` (read from a run's ``config.json``) differs from the
-    config object ``wanted``, outside the ``resources`` prefixes (see :func:`_by_field`)."""
-    default = type(wanted)(**({"name": wanted.name} if hasattr(wanted, "name") else {}))
+    config object ``wanted``, outside the ``resources`` prefixes; ``default``: the same class at
+    its defaults, for the fields ``stored`` lacks (see :func:`_by_field`)."""
     default_json = json.loads(json.dumps(config_to_dict(default)))
     # both sides through JSON, as config.json was written, so that tuples and lists compare equal
     stored = _by_field(json.loads(json.dumps(stored)), default, default_json)
@@ -304,7 +301,7 @@ def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
     stored_file = sweep_dir / "config.json"
     if not stored_file.is_file():
         return
-    drift = _drift(json.loads(stored_file.read_text()), sweep, RESOURCE_FIELDS)
+    drift = _drift(json.loads(stored_file.read_text()), sweep, SweepConfig(name=sweep.name), RESOURCE_FIELDS)
     _require(not drift, ", ".join(drift),
              f"differs from the config that started {sweep_dir} ({stored_file}); a resumed sweep keeps its "
              "recipe, so give this one another name or another --out")
@@ -318,7 +315,7 @@ def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
             written = sweep_dir / folder / "config.json"
             if not (sweep_dir / folder / "summary.json").is_file():  # not finished: it is made again anyway
                 continue
-            drift = _drift(json.loads(written.read_text()), config, ("runtime.",))
+            drift = _drift(json.loads(written.read_text()), config, type(config)(), ("runtime.",))
             _require(not drift, f"warm_start ({sweep.warm_start}): {', '.join(drift)}",
                      f"differs from the config that made {sweep_dir / folder} ({written}); a resumed sweep keeps "
                      "its warm starts, so give this one another name or another --out")

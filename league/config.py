@@ -8,10 +8,10 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from arena.config import ConfigError, EnvConfig, ObservationConfig, _require, load_config_file
+from arena.config import EnvConfig, ObservationConfig, _require, load_config_file
 from arena.splits import EVALUATION_SPLITS
 from egos.learner import LearnerConfig, PPOConfig, RuntimeConfig, check_labelled_states, refuse_unsupported
-from egos.policies import check_policy
+from egos.policies import require_policy
 from league.matchmaking import MATCHMAKING
 
 # The CAM-trusting ego is a fixed member, and it needs these fields; every league ego gets them.
@@ -116,10 +116,7 @@ class LeagueConfig:
             _require(self.ego_learner.cloning.weight > 0 and self.ego_learner.cloning.teacher is not None,
                      "ego_teacher_g0", "replaces ego_learner.cloning.teacher in generation 0: it needs a cloning "
                      "term with a teacher")
-            try:
-                check_policy(self.ego_teacher_g0)
-            except ValueError as exc:
-                raise ConfigError(f"ego_teacher_g0: {exc}") from None
+            require_policy(self.ego_teacher_g0, "ego_teacher_g0")
         refuse_unsupported("attacker_learner.cloning", self.attacker_learner.cloning,
                            {"teacher": "the teachers are ego policies; an attacker clones only the demonstrations "
                                        "of its init checkpoint"}, "the league")
