@@ -100,12 +100,17 @@ def check_policy(spec: str) -> tuple[str, dict[str, Any]]:
     return name, params
 
 
-def require_policy(spec: str, field: str) -> tuple[str, dict[str, Any]]:
-    """:func:`check_policy` for a config field: its ValueError as a ConfigError naming ``field``."""
+def require_teacher(spec: str, field: str) -> tuple[str, dict[str, Any]]:
+    """:func:`check_policy` for a config field naming a teacher whose actions become labels: its
+    ValueError as a ConfigError naming ``field``, and sumo_driver refused (SUMO drives it, so it
+    chooses no actions)."""
     try:
-        return check_policy(spec)
+        name, params = check_policy(spec)
     except ValueError as exc:
         raise ConfigError(f"{field}: {exc}") from None
+    if name == "sumo_driver":
+        raise ConfigError(f"{field}: sumo_driver drives itself: its actions cannot be labels")
+    return name, params
 
 
 def make_policy(name: str, env, rng: np.random.Generator, params: Mapping[str, Any] | None = None):

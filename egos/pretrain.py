@@ -63,7 +63,7 @@ from arena.splits import draw_training_seed
 from egos.checkpoint import greedy_actions
 from egos.learner import (LearnerConfig, RuntimeConfig, check_action_weights, label_weights, refuse_unsupported,
                           weighted_cross_entropy)
-from egos.policies import require_policy
+from egos.policies import require_teacher
 from egos.threads import one_thread_per_worker, torch_threads
 from egos.workers import policy_recipe, policy_weights
 
@@ -133,8 +133,7 @@ class WarmStartConfig:
         _require(self.dagger_epochs >= 1, "dagger_epochs", f"must be >= 1, got {self.dagger_epochs}")
         _require(self.tune_episodes >= 0, "tune_episodes", f"must be >= 0, got {self.tune_episodes}")
         check_action_weights(self.action_weights, "action_weights")
-        require_policy(self.teacher, "teacher")
-        _require(self.teacher != "sumo_driver", "teacher", "sumo_driver drives itself: its actions cannot be labels")
+        require_teacher(self.teacher, "teacher")
         refuse_unsupported("learner", self.learner, {
             "algorithm": "the clone is a PPO actor-critic", "init": "a warm start starts from nothing",
             "cloning": "the cloning loss belongs to the learner that fine-tunes the clone"}, "egos.warm_start")

@@ -41,7 +41,7 @@ from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
 from egos.evaluate import cells, evaluate
 from egos.learner import check_labelled_states
-from egos.policies import record_name, require_policy
+from egos.policies import record_name, require_teacher
 from egos.tables import write_tables
 from egos.train import TrainConfig, train
 
@@ -102,9 +102,7 @@ class SweepConfig:
         _require(self.refit_episodes >= 1, "refit_episodes", f"must be >= 1, got {self.refit_episodes}")
         if self.refit_teacher:
             _require(bool(self.warm_start), "refit_teacher", "refits each seed's clone: it needs a warm_start")
-            require_policy(self.refit_teacher, "refit_teacher")
-            _require(self.refit_teacher != "sumo_driver", "refit_teacher",
-                     "sumo_driver drives itself: its actions cannot be labels")
+            require_teacher(self.refit_teacher, "refit_teacher")
         if self.warm_start:
             _require(self.train.learner.init is None, "train.learner.init",
                      f"must be null with a warm_start (each seed starts from its own clone), got {self.train.learner.init!r}")
