@@ -44,15 +44,24 @@ def main() -> str:
                 frame = l32.drives(f"{OWN}/dose_{arm}_s{seed}", policy=f"control_honest@g{generation}")
                 lines.append(l32.line(f"league seed {seed}, control (a), {label}, {steps} steps", frame))
             lines.append(l32.line(f"league seed {seed}, control (a), {label}, 150k steps", l32.drives(final.format(seed=seed))))
+    probe_lines, probe_paired = probe_rows(PROBES, HERE)
+    return l32.report(lines + probe_lines, paired + probe_paired)
+
+
+def probe_rows(probes: dict[str, str], folder: Path) -> tuple[list[str], list[str]]:
+    """The table's lines and paired lines for ``probes`` (record folder name: label), each found in
+    ``folder`` as ``NAME_sS``: per league seed, L31's weight-0.3 control (a) (P29's learner), then
+    every probe there, paired drive by drive against it."""
+    lines, paired = [], []
     for seed in (0, 1):
         base = l32.drives(f"../league_l31/honest_w03_s{seed}", policy="control_honest@g2")
         lines.append(l32.line(f"league seed {seed}, control (a), P29 (weight 0.3; L31)", base))
-        for folder, label in PROBES.items():
-            if (HERE / f"{folder}_s{seed}").exists():
-                arm = l32.drives(f"{OWN}/{folder}_s{seed}")
+        for name, label in probes.items():
+            if (folder / f"{name}_s{seed}").exists():
+                arm = l32.drives(f"../{folder.name}/{name}_s{seed}")
                 lines.append(l32.line(f"league seed {seed}, control (a), {label}", arm))
                 paired.append(l32.paired_line(f"league seed {seed}: {label} minus P29", arm, base))
-    return l32.report(lines, paired)
+    return lines, paired
 
 
 if __name__ == "__main__":
