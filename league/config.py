@@ -11,7 +11,6 @@ from pathlib import Path
 from arena.config import EnvConfig, ObservationConfig, _require, load_config_file
 from arena.splits import EVALUATION_SPLITS
 from egos.learner import LearnerConfig, PPOConfig, RuntimeConfig, check_labelled_states, refuse_unsupported
-from egos.policies import require_teacher
 from league.matchmaking import MATCHMAKING
 
 # The CAM-trusting ego is a fixed member, and it needs these fields; every league ego gets them.
@@ -81,12 +80,6 @@ class LeagueConfig:
     ego_learner: LearnerConfig = dataclasses.field(default_factory=small_learner)
     """The ego's learner (``egos.learner``, the same section as ``egos.train``'s): its ``init``
     (e.g. a warm start's clone) is generation 0's start; later phases start from the newest snapshot."""
-    ego_teacher_g0: str | None = None
-    """The cloning teacher of generation 0's ego phase, the league's and its controls' alike (an
-    ``egos.policies`` name); None: ``ego_learner.cloning.teacher`` in every generation. With the
-    warm start's own teacher here, ego@g0 keeps its clone's driving (and its weaknesses, for the
-    league's attackers to find), and the defence of ``ego_learner``'s teacher comes in from
-    generation 1 on (results/league_l38/README.md, L40)."""
     attacker_learner: LearnerConfig = dataclasses.field(default_factory=small_learner)
     runtime: RuntimeConfig = dataclasses.field(default_factory=league_runtime)
     """Speed only: ``workers`` Ray actors for rollouts and evaluation (each one process owning one
@@ -112,11 +105,6 @@ class LeagueConfig:
             learner = getattr(self, f"{role}_learner")
             refuse_unsupported(f"{role}_learner", learner, {"algorithm": "its phases train with PPO"}, "the league")
             check_labelled_states(learner, f"{role}_learner.", init_given=learner.init is not None)
-        if self.ego_teacher_g0 is not None:
-            _require(self.ego_learner.cloning.weight > 0 and self.ego_learner.cloning.teacher is not None,
-                     "ego_teacher_g0", "replaces ego_learner.cloning.teacher in generation 0: it needs a cloning "
-                     "term with a teacher")
-            require_teacher(self.ego_teacher_g0, "ego_teacher_g0")
         refuse_unsupported("attacker_learner.cloning", self.attacker_learner.cloning,
                            {"teacher": "the teachers are ego policies; an attacker clones only the demonstrations "
                                        "of its init checkpoint"}, "the league")
@@ -134,14 +122,6 @@ class LeagueConfig:
         if role == "attacker" and self.attacker_fixed_share is not None:
             return self.attacker_fixed_share
         return self.fixed_share
-
-    def ego_learner_of(self, generation: int) -> LearnerConfig:
-        """The ego learner of ``generation``'s phase: ``ego_learner``, with ``ego_teacher_g0`` as its
-        cloning teacher in generation 0 when set."""
-        if generation > 0 or self.ego_teacher_g0 is None:
-            return self.ego_learner
-        cloning = dataclasses.replace(self.ego_learner.cloning, teacher=self.ego_teacher_g0)
-        return dataclasses.replace(self.ego_learner, cloning=cloning)
 
     @property
     def ego_train_sigma(self) -> float:

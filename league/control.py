@@ -41,8 +41,7 @@ from league.run import phase_plan, phase_seed, train_role
 CONTROL_TRAFFIC = ("honest", "scripted")
 # The league config's fields a control's training reads (besides generations and the runtime):
 # a resumed control must agree on these; the attacker side and matchmaking are not its business.
-CONTROL_READS = ("seed", "ego_steps", "ego_learner", "ego_teacher_g0", "env", "scripted_attackers", "scripted_sigma",
-                 "train_sigma")
+CONTROL_READS = ("seed", "ego_steps", "ego_learner", "env", "scripted_attackers", "scripted_sigma", "train_sigma")
 
 
 def control_opponents(config: LeagueConfig, traffic: str) -> Opponents:
@@ -91,8 +90,7 @@ def run_control(config: LeagueConfig, traffic: str, run_dir: str | Path, pool=No
             continue
         checkpoint = run_dir / "checkpoints" / f"ego@g{generation}"
         if not _finished(checkpoint):
-            train_role("ego", config.ego_learner_of(generation), opponents, config.ego_steps,
-                       seed=phase_seed(config.seed, phase),
+            train_role("ego", config.ego_learner, opponents, config.ego_steps, seed=phase_seed(config.seed, phase),
                        base_env=config.env, scripted_sigma=config.ego_train_sigma, runtime=config.runtime, pool=pool,
                        root=run_dir, checkpoint=checkpoint, name=f"control_{traffic}@g{generation}",
                        config=json.loads(json.dumps(resolved)), steps_before=generation * config.ego_steps,

@@ -160,7 +160,7 @@ class League:
         c = self.config
         previous = self.latest_snapshot(role)
         # (an attacker learner's opponents are egos: no scripted member brings adversaries there)
-        train_role(role, c.ego_learner_of(snap.generation) if role == "ego" else c.attacker_learner, opponents, steps,
+        train_role(role, c.ego_learner if role == "ego" else c.attacker_learner, opponents, steps,
                    seed=phase_seed(c.seed, phase), base_env=c.env, scripted_sigma=c.ego_train_sigma,
                    runtime=c.runtime, pool=self.pool, root=self.run_dir, checkpoint=self.run_dir / snap.spec,
                    name=snap.name, config=json.loads(json.dumps(config_to_dict(c))),

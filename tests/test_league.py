@@ -663,39 +663,6 @@ def test_train_sigma_sets_the_ego_training_episodes_only(tmp_path, monkeypatch):
         load_league_config(None, {**TINY, "train_sigma": 1.5})
 
 
-def test_ego_teacher_g0_is_generation_0s_cloning_teacher_in_the_league_and_its_controls(tmp_path, monkeypatch):
-    """``ego_teacher_g0`` replaces the cloning teacher in generation 0's ego phase only, in the
-    league's phases and a control's alike; without it every generation has ``ego_learner``'s."""
-    import league.control
-    import league.run
-
-    trained = []
-    teacher_of = lambda who: lambda role, learner, *a, **kw: trained.append((who, kw["name"], learner.cloning.teacher))
-    monkeypatch.setattr(league.run, "train_role", teacher_of("league"))
-    monkeypatch.setattr(league.control, "train_role", teacher_of("control"))
-    monkeypatch.setattr(league.control, "_finished", lambda checkpoint: False)
-    monkeypatch.setattr(league.control.shutil, "copytree", lambda *a: None)
-    cloning = {"ego_learner.cloning.weight": 1.0, "ego_learner.cloning.teacher": "cam_trusting@D:margin_s=3"}
-    config = load_league_config(None, {**TINY, "generations": 2, **cloning, "ego_teacher_g0": "cam_trusting@D"})
-    run = League(tmp_path / "run", config)
-    for generation in (0, 1):
-        run.train("ego", run.opponents("ego"), 256, 2 * generation,
-                  Player(f"ego@g{generation}", "ego", "snapshot", f"checkpoints/ego@g{generation}", generation))
-    run.close()
-    league.control.run_control(config, "honest", tmp_path / "control")
-    assert trained == [("league", "ego@g0", "cam_trusting@D"), ("league", "ego@g1", "cam_trusting@D:margin_s=3"),
-                       ("control", "control_honest@g0", "cam_trusting@D"),
-                       ("control", "control_honest@g1", "cam_trusting@D:margin_s=3")]
-    plain = load_league_config(None, {**TINY, **cloning})
-    assert plain.ego_learner_of(0) == plain.ego_learner_of(1) == plain.ego_learner
-    with pytest.raises(ConfigError, match="ego_teacher_g0: replaces ego_learner.cloning.teacher in generation 0"):
-        load_league_config(None, {**TINY, "ego_teacher_g0": "cam_trusting@D"})
-    with pytest.raises(ConfigError, match="ego_teacher_g0: "):
-        load_league_config(None, {**TINY, **cloning, "ego_teacher_g0": "no_such_policy"})
-    with pytest.raises(ConfigError, match="ego_teacher_g0: sumo_driver drives itself"):
-        load_league_config(None, {**TINY, **cloning, "ego_teacher_g0": "sumo_driver"})
-
-
 def test_assess_refuses_an_attacker_body_other_than_the_leagues():
     """The league's attacker checkpoints act in the action space they trained in, and a best
     response compares only in the same body: a config whose ``attackers`` differ is refused by name."""
