@@ -32,6 +32,7 @@ from arena.config import ConfigError, _require
 from egos.checkpoint import CheckpointError, checkpoint_role, file_sha256, load_policy, read_meta
 from egos.extractors import EXTRACTORS, policy_kwargs
 from egos.marl import SharedDQN, SharedPPO
+from egos.policies import require_teacher
 
 ALGORITHMS = ("ppo", "dqn")
 DEMONSTRATIONS = "demonstrations.npz"
@@ -119,7 +120,8 @@ class CloningConfig:
     batch_size: int = 512
     """Labelled states drawn (uniformly, seeded) for the loss in each PPO minibatch."""
     teacher: str | None = None
-    """An ego policy name (``egos.policies``, e.g. "cam_trusting@D") that labels every rollout state."""
+    """An ego policy name (``egos.policies``, e.g. "cam_trusting@D") that labels every rollout state;
+    checked when the config is made (not "sumo_driver", whose actions are SUMO's)."""
     demonstrations: bool = True
     """Draw also from the demonstrations stored with the ``init`` checkpoint (``egos.warm_start``)."""
     action_weights: tuple[float, ...] | None = None
@@ -137,6 +139,8 @@ class CloningConfig:
         _require(self.decay_steps >= 0, "decay_steps", f"must be >= 0, got {self.decay_steps}")
         _require(self.batch_size >= 1, "batch_size", f"must be >= 1, got {self.batch_size}")
         check_action_weights(self.action_weights, "action_weights")
+        if self.teacher is not None:  # at load time, not when a league's first ego phase builds it
+            require_teacher(self.teacher, "teacher")
 
 
 def check_labelled_states(learner: "LearnerConfig", section: str, *, init_given: bool) -> None:

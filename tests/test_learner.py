@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from arena.config import ConfigError, config_from_dict
+from arena.config import ConfigError, config_from_dict, load_config_file
 from egos.checkpoint import CheckpointError, load_policy, save_checkpoint
 from egos.learner import (CloningConfig, CloningLoss, LearnerConfig, RuntimeConfig, load_demonstrations,
                           make_learner, weighted_cross_entropy)
@@ -109,6 +109,21 @@ def test_the_same_learner_section_gives_the_same_learner_in_egos_train_and_in_th
     after_solo, after_league = first_update(solo, start), first_update(in_league, start)
     assert all(th.equal(after_solo[k], after_league[k]) for k in start)
     assert any(not th.equal(after_solo[k], start[k]) for k in start)
+
+
+def test_a_cloning_teacher_is_checked_when_the_config_is_made():
+    """A teacher name that names no policy, or sumo_driver (whose actions are SUMO's), is refused
+    at load time with the field's full name, in a league's learner and a training run's alike,
+    not when the first phase builds the teacher."""
+    from egos.train import TrainConfig
+    from league.config import load_league_config
+
+    cloning = {"weight": 1.0, "teacher": "no_such_policy"}
+    with pytest.raises(ConfigError, match="ego_learner.cloning.teacher: policy: unknown ego policy 'no_such_policy'"):
+        load_league_config(None, {"ego_learner": {"cloning": cloning}})
+    with pytest.raises(ConfigError, match="learner.cloning.teacher: sumo_driver drives itself"):
+        load_config_file(TrainConfig, None, {"learner": {"cloning": {**cloning, "teacher": "sumo_driver"}}})
+    assert load_league_config(None, {"ego_learner": {"cloning": {**cloning, "teacher": "cam_trusting@D"}}})
 
 
 def test_the_league_refuses_a_learner_field_it_cannot_use():
