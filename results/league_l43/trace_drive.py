@@ -1,0 +1,50 @@
+"""One honest drive of a league ego, printed every 10 decisions (0.5 s each): each ego's action
+(0 speed up, 1 keep, 2 slow down) and every vehicle's SUMO position [m] and speed [m/s]. L43 quotes
+P33 ego@g1 on tune seed 100,016 (ego_0 on E_S times out; control (a) crosses at 33.7 s).
+
+    .venv/bin/python results/league_l43/trace_drive.py RUN_DIR checkpoints/ego@g1 100016
+
+RUN_DIR is a league run folder (its config.json and checkpoints). P33's seed-0 run is under the
+ignored runs/ (runs/l34p/p33_s0/league-20261224-224840); its config names ``ego_teacher_g0``,
+which main's ``league.config`` no longer knows and which no drive reads, so it is dropped here.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import libsumo
+
+from arena.config import config_from_dict
+from league.config import LeagueConfig
+from league.matches import match_env
+from league.players import HONEST
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("ego", help="the ego's checkpoint folder, relative to RUN_DIR")
+    parser.add_argument("seed", type=int)
+    args = parser.parse_args(argv)
+    settings = json.loads((args.run_dir / "config.json").read_text())
+    settings.pop("ego_teacher_g0", None)  # training only (see the docstring)
+    config = config_from_dict(LeagueConfig, settings)
+    with match_env(args.ego, HONEST, base_env=config.env, scripted_sigma=config.scripted_sigma,
+                   root=args.run_dir) as (env, policy):
+        observations, _ = env.reset(seed=args.seed)
+        decision = 0
+        while env.agents:
+            actions = policy.act(observations)
+            if decision % 10 == 0:
+                cars = " ".join(f"{v}:({x:.0f},{y:.0f}) {libsumo.vehicle.getSpeed(v):.1f}"
+                                for v in libsumo.vehicle.getIDList()
+                                for x, y in [libsumo.vehicle.getPosition(v)])
+                print(decision, {a: int(actions[a]) for a in sorted(actions)}, cars)
+            observations, *_ = env.step(actions)
+            decision += 1
+
+
+if __name__ == "__main__":
+    main()
