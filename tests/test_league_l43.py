@@ -1,0 +1,29 @@
+"""results/league_l43/priority_waiting.py (L43 in results/league.md) regenerates the quoted
+priority-road timeouts from the committed records of L40-L42."""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[1] / "results" / "league_l43" / "priority_waiting.py"
+
+
+def load_table() -> dict[str, tuple[int, int, int]]:
+    spec = importlib.util.spec_from_file_location("l43_priority", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = {}
+    for line in module.main().splitlines():
+        if line.startswith("| P3"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            rows[cells[0]] = tuple(int(c) for c in cells[1:])
+    return rows
+
+
+def test_the_hardened_egos_wait_on_the_priority_road_and_control_a_never_does():
+    rows = load_table()
+    assert len(rows) == 18 and all(drives == 400 for drives, _, _ in rows.values())
+    assert rows["P33 ego@g1"] == (400, 46, 16)
+    assert all(rows[f"{p} control_honest"][2] == 0 for p in ("P33", "P35", "P36"))
+    # a timeout on the priority road is one of the ego's timeouts
+    assert all(on_priority <= timeouts for _, timeouts, on_priority in rows.values())
