@@ -1,5 +1,5 @@
 """results/league_l43/priority_waiting.py (L43 in results/league.md) regenerates the quoted
-priority-road timeouts from the committed records of L40-L42."""
+priority-road timeouts from the committed records of L40-L43."""
 from __future__ import annotations
 
 import importlib.util
@@ -22,8 +22,10 @@ def load_table() -> dict[str, tuple[int, int, int]]:
 
 def test_the_hardened_egos_wait_on_the_priority_road_and_control_a_never_does():
     rows = load_table()
-    assert len(rows) == 18 and all(drives == 400 for drives, _, _ in rows.values())
+    assert len(rows) == 24 and all(drives == 400 for drives, _, _ in rows.values())
     assert rows["P33 ego@g1"] == (400, 46, 16)
-    assert all(rows[f"{p} control_honest"][2] == 0 for p in ("P33", "P35", "P36"))
+    # trained at sigma 0.3 (P37), control (b) waits more, not less
+    assert rows["P37 control_scripted"] == (400, 111, 43)
+    assert all(rows[f"{p} control_honest"][2] == 0 for p in ("P33", "P35", "P36", "P37"))
     # a timeout on the priority road is one of the ego's timeouts
     assert all(on_priority <= timeouts for _, timeouts, on_priority in rows.values())

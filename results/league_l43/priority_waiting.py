@@ -1,5 +1,5 @@
-"""Where the league's egos wait in honest traffic (L43's "why"), from the committed records of
-L40-L42 (league seed 0, tune seeds, 400 honest drives per ego): each snapshot's and control's
+"""Where the league's egos wait in honest traffic (L43's "why" and its result), from the
+committed records of L40-L43 (league seed 0, tune seeds, 400 honest drives per ego): each snapshot's and control's
 honest timeouts, and how many of them are drives from the priority road's approaches (E and W
 have right of way over N and S in ``cross_priority``).
 
@@ -12,7 +12,7 @@ from pathlib import Path
 from arena.records import read_records
 
 HERE = Path(__file__).parent
-PROBES = {"P33": "league_l40", "P35": "league_l41", "P36": "league_l42"}  # each one's tune_seed0/
+PROBES = {"P33": "league_l40", "P35": "league_l41", "P36": "league_l42", "P37": "league_l43"}  # each one's tune_seed0/
 HONEST = "scripted:none"
 EGOS = ("start", "ego@g0", "ego@g1", "ego@g2", "control_honest", "control_scripted")
 PRIORITY_APPROACHES = ("E", "W")  # a route "E_S" starts on the E approach
