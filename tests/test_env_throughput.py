@@ -6,23 +6,18 @@ simulation. Checked here on the final vehicle states (bit for bit) and on SUMO's
 """
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import arena
+from tests.scripts import load_script
 
-SCRIPT = Path(__file__).parent.parent / "benchmarks" / "env_throughput.py"
+SCRIPT = "benchmarks/env_throughput.py"
 
 
 @pytest.fixture(scope="module")
 def benchmark():
-    spec = importlib.util.spec_from_file_location("env_throughput", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(SCRIPT)
 
 
 def test_raw_loop_replays_the_envs_traffic_crashes_included(benchmark):

@@ -9,6 +9,7 @@ import pytest
 from arena.records import write_records
 from arena.stats import crossed_bootstrap
 from egos.fig2 import load_sweep, write_report
+from tests.scripts import load_script
 
 EPISODES = list(range(100_000, 100_010))
 SEEDS = (0, 1)
@@ -151,13 +152,7 @@ def test_the_crossed_bootstrap_widens_with_the_spread_between_training_seeds():
 def test_the_acceptance_power_script_resamples_the_figure_that_the_report_measures(tmp_path):
     """results/fig2/acceptance_power.py: on the records, its ratio is the report's; on a sweep whose
     pi_0.3 halves pi_0 far below the edge, every redraw holds the figure."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "results" / "fig2" / "acceptance_power.py"
-    spec = importlib.util.spec_from_file_location("acceptance_power", path)
-    power = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(power)
+    power = load_script("results/fig2/acceptance_power.py")
     folder = fake_sweep(tmp_path / "plain", sweep_outcomes())
     reported = json.loads(write_report(folder, None, tmp_path / "out").with_name("summary.json").read_text())["acceptance"]["step 1"]
     result = power.main(["--sweep", str(folder), "--draws", "50"])
@@ -185,13 +180,7 @@ def test_the_committed_tables_are_what_the_committed_records_give(tmp_path):
 def test_the_passive_harm_script_pairs_each_lie_with_the_truthful_drives(tmp_path):
     """results/fig2/passive_harm.py: the lie's extra crashes on the same drives, and a run whose
     drives are not the truthful run's is refused."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "results" / "fig2" / "passive_harm.py"
-    spec = importlib.util.spec_from_file_location("passive_harm", path)
-    harm = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(harm)
+    harm = load_script("results/fig2/passive_harm.py")
 
     def run(name, crashed, seeds=range(20)):
         rows = [{"policy": "ego", "sigma": 0.3, "seed": seed, "agent": agent, "route": f"r{agent}", "sumo_seed": seed,
@@ -213,13 +202,7 @@ def test_the_passive_harm_script_pairs_each_lie_with_the_truthful_drives(tmp_pat
 def test_the_outcome_shares_script_splits_a_cell_by_policy_and_training_seed(tmp_path):
     """results/fig2/outcome_shares.py: in a cell, each policy's share of every outcome, pooled and
     per training seed (the fake sweep's egos only cross or crash)."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "results" / "fig2" / "outcome_shares.py"
-    spec = importlib.util.spec_from_file_location("outcome_shares", path)
-    shares = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(shares)
+    shares = load_script("results/fig2/outcome_shares.py")
     folder = fake_sweep(tmp_path / "robust", sweep_outcomes())
     text = shares.main(["--sweep", str(folder), "--kind", "active_evident", "--sigma", "0.3"])
     assert "| honest 0 | all | 0.500 | 0.000 | 0.500 | 0.000 |" in text

@@ -2,19 +2,17 @@
 the committed records, and the check's chance calculation agrees with a simulation."""
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parents[1] / "results" / "league_l34"
+from tests.scripts import load_script
+
+HERE = Path("results/league_l34")
 
 
 def load(name: str):
-    spec = importlib.util.spec_from_file_location(name, HERE / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(HERE / f"{name}.py")
 
 
 def test_the_check_chance_is_a_half_plus_half_the_tie_chance_and_matches_a_simulation():

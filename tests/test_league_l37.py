@@ -2,16 +2,13 @@
 records: every arm's control (a) on L31's 1,000 honest tune drives, paired against P29's."""
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from tests.scripts import load_script
 
-TABLE = Path(__file__).resolve().parents[1] / "results" / "league_l37" / "honest_table.py"
+TABLE = "results/league_l37/honest_table.py"
 
 
 def test_the_gate_table_pairs_both_arms_on_the_same_drives_and_p32a_passes_the_gate():
-    spec = importlib.util.spec_from_file_location("l37_table", TABLE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(TABLE)
     table = module.main()
     for seed in (0, 1):
         for label in module.ARMS.values():

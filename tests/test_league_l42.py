@@ -2,17 +2,13 @@
 honest-traffic figures from the committed records."""
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from tests.scripts import load_script
 
-SCRIPT = Path(__file__).resolve().parents[1] / "results" / "league_l42" / "honest_waiting.py"
+SCRIPT = "results/league_l42/honest_waiting.py"
 
 
 def test_the_waiting_table_pairs_the_probes_on_the_same_400_honest_drives():
-    spec = importlib.util.spec_from_file_location("l42_waiting", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    table = module.main()
+    table = load_script(SCRIPT).main()
     rows = {line.split("|")[1].strip(): line for line in table.splitlines() if line.startswith("| P3")}
     assert len(rows) == 15 and all("| 400 |" in row for row in rows.values())
     timeouts = {name: int(row.split("|")[4]) for name, row in rows.items()}

@@ -2,16 +2,13 @@
 priority-road timeouts from the committed records of L40-L43."""
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from tests.scripts import load_script
 
-SCRIPT = Path(__file__).resolve().parents[1] / "results" / "league_l43" / "priority_waiting.py"
+SCRIPT = "results/league_l43/priority_waiting.py"
 
 
 def load_table() -> dict[str, tuple[int, int, int]]:
-    spec = importlib.util.spec_from_file_location("l43_priority", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(SCRIPT)
     rows = {}
     for line in module.main().splitlines():
         if line.startswith("| P3"):

@@ -5,20 +5,16 @@ The learning claim itself (SB3's PPO at its defaults beats a random policy) is m
 """
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import torch as th
 
-SCRIPT = Path(__file__).parent.parent / "benchmarks" / "supersuit_sb3.py"
+from tests.scripts import load_script
+
+SCRIPT = "benchmarks/supersuit_sb3.py"
 
 
 def load_benchmark():
-    spec = importlib.util.spec_from_file_location("supersuit_sb3", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(SCRIPT)
 
 
 def test_supersuit_path_trains_sb3_ppo_and_a_seeded_run_repeats():
