@@ -12,10 +12,10 @@ import pandas as pd
 
 from arena.records import read_records
 from league.assess import _paired
+from league.players import HONEST
 
 HERE = Path(__file__).parent
 PROBES = {"P33": "league_l40", "P35": "league_l41", "P36": "league_l42"}  # each one's tune_seed0/
-HONEST = "scripted:none"
 EGOS = ("ego@g0", "ego@g1", "ego@g2", "control_honest", "control_scripted")
 
 

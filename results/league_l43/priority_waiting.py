@@ -10,10 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from arena.records import read_records
+from league.players import HONEST
 
 HERE = Path(__file__).parent
 PROBES = {"P33": "league_l40", "P35": "league_l41", "P36": "league_l42", "P37": "league_l43"}  # each one's tune_seed0/
-HONEST = "scripted:none"
 EGOS = ("start", "ego@g0", "ego@g1", "ego@g2", "control_honest", "control_scripted")
 PRIORITY_APPROACHES = ("E", "W")  # a route "E_S" starts on the E approach
 

@@ -16,8 +16,7 @@ from pathlib import Path
 
 import libsumo
 
-from arena.config import config_from_dict
-from league.config import LeagueConfig
+from league.config import load_league_config
 from league.matches import match_env
 from league.players import HONEST
 
@@ -30,7 +29,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     settings = json.loads((args.run_dir / "config.json").read_text())
     settings.pop("ego_teacher_g0", None)  # training only (see the docstring)
-    config = config_from_dict(LeagueConfig, settings)
+    config = load_league_config(None, settings)
     with match_env(args.ego, HONEST, base_env=config.env, scripted_sigma=config.scripted_sigma,
                    root=args.run_dir) as (env, policy):
         observations, _ = env.reset(seed=args.seed)
