@@ -61,6 +61,12 @@ class SweepConfig:
     eval_split: str = "test"
     """The seed split the cells are driven on (``arena.splits``): "test" for the reported table,
     "tune" while choosing a recipe."""
+    eval_offset: int = 0
+    """The first evaluation seed's offset in ``eval_split`` (``arena.splits.split_seeds``): 0 drives
+    its first ``episodes`` seeds. Another offset drives policies already trained on seeds no
+    earlier table used: a sweep of another name, into whose folder the trained sweep's warm
+    starts, refits and pis are copied, skips making them and drives every cell there
+    (results/fig2/fresh_seeds/)."""
     seeds: tuple[int, ...] = (0,)
     """Training seeds: each makes its own warm start and every pi once (``train.seed`` is
     replaced by it), so the spread between seeds is the learner's."""
@@ -92,6 +98,10 @@ class SweepConfig:
         _require(self.episodes > 0, "episodes", f"must be positive, got {self.episodes}")
         _require(self.eval_split in EVALUATION_SPLITS, "eval_split",
                  f"must be one of {EVALUATION_SPLITS}, got {self.eval_split!r}")
+        try:
+            split_seeds(self.eval_split, self.episodes, self.eval_offset)
+        except ValueError as exc:
+            raise ConfigError(f"eval_offset: {exc}") from None
         _require(len(self.seeds) > 0 and len(set(self.seeds)) == len(self.seeds), "seeds",
                  f"needs at least one seed and no repeats, got {self.seeds}")
         _require(self.eval_workers >= 1, "eval_workers", f"must be at least 1, got {self.eval_workers}")
@@ -332,7 +342,7 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
     progress = json.loads(progress_file.read_text()) if progress_file.is_file() else {}
     progress.setdefault("evaluated", [])
     wall = progress.setdefault("wall_s", {})
-    episodes = split_seeds(sweep.eval_split, sweep.episodes)
+    episodes = split_seeds(sweep.eval_split, sweep.episodes, sweep.eval_offset)
     trained = []
     for seed in sweep.seeds:
         init, seconds = seed_warm_start(sweep, sweep_dir, seed, log)

@@ -210,3 +210,29 @@ def test_the_outcome_shares_script_splits_a_cell_by_policy_and_training_seed(tmp
     assert "| clone 0 | honest" not in text and "| honest 0 | 0 |" in text
     with pytest.raises(SystemExit):
         shares.main(["--sweep", str(folder), "--kind", "active_evident", "--sigma", "0.1"])
+
+
+def test_the_fresh_seed_config_is_the_robust_sweep_with_another_name_and_offset_only():
+    committed = json.loads(open("configs/fig2_robust.json").read())
+    fresh = json.loads(open("results/fig2/fresh_seeds/config.json").read())
+    assert fresh.pop("name") != committed.pop("name")
+    assert fresh.pop("eval_offset") == 20_000 and "eval_offset" not in committed
+    assert fresh == committed
+
+
+def test_same_policies_finds_a_drive_that_is_not_the_committed_one(tmp_path):
+    from arena.records import read_records
+    from egos.sweep import run_sweep
+    from tests.test_sweep import tiny_sweep
+
+    same_policies = load_script("results/fig2/fresh_seeds/same_policies.py")
+    sweep_dir = run_sweep(tiny_sweep(), tmp_path, log=lambda m: None)
+    assert same_policies.differences(sweep_dir, sweep_dir, episodes=2) == []
+    records = read_records(sweep_dir / "records")
+    trained = records.policy.str.contains("active_evident") & (records.sigma == 0.3)
+    records.loc[trained & (records.seed == records.seed.min()), "dt"] += 0.5  # one episode's drives changed
+    for part in (sweep_dir / "records").glob("*.parquet"):
+        part.unlink()
+    write_records(records.to_dict("records"), sweep_dir / "records")
+    [problem] = same_policies.differences(sweep_dir, sweep_dir, episodes=2)
+    assert "drive 0 differs" in problem

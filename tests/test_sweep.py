@@ -172,6 +172,25 @@ def test_a_warm_start_that_is_missing_or_does_not_fit_the_training_env_is_refuse
     assert not list(tmp_path.rglob("*.safetensors"))
 
 
+def test_a_trained_sweep_copied_under_another_name_is_driven_on_fresh_seeds_without_training(tmp_path):
+    import dataclasses
+    import shutil
+
+    first = run_sweep(tiny_sweep(), tmp_path, log=lambda m: None)
+    fresh = dataclasses.replace(tiny_sweep(), name="tiny_fresh", eval_offset=500)
+    fresh_dir = tmp_path / "sweep-tiny_fresh"
+    for trained in first.glob("s*-*"):  # warm starts, refits and pis: not the records, progress or config
+        shutil.copytree(trained, fresh_dir / trained.name)
+    messages = []
+    run_sweep(fresh, tmp_path, log=messages.append)
+    assert sum("skipped" in m for m in messages) == 2 and not any(m.startswith("training") for m in messages)
+    old, new = read_records(first / "records"), read_records(fresh_dir / "records")
+    assert sorted(old["seed"].unique()) == [0, 1] and sorted(new["seed"].unique()) == [500, 501]
+    assert sorted(new["policy"].unique()) == sorted(old["policy"].unique())  # the same names: egos.fig2 pairs them
+    with pytest.raises(ConfigError, match="eval_offset: split 'test': 2 seeds from offset 99999"):
+        dataclasses.replace(tiny_sweep(), eval_offset=99_999)
+
+
 def test_cells_driven_by_two_processes_give_the_records_of_one(tmp_path):
     import dataclasses
 
