@@ -236,3 +236,19 @@ def test_same_policies_finds_a_drive_that_is_not_the_committed_one(tmp_path):
     write_records(records.to_dict("records"), sweep_dir / "records")
     [problem] = same_policies.differences(sweep_dir, sweep_dir, episodes=2)
     assert "drive 0 differs" in problem
+
+
+def test_the_fresh_seed_report_is_what_its_committed_records_give(tmp_path):
+    """results/fig2/fresh_seeds/report/: egos.fig2 on the committed fresh-seed records, byte for byte."""
+    from pathlib import Path
+
+    fresh = Path(__file__).resolve().parents[1] / "results" / "fig2" / "fresh_seeds"
+    write_report(None, fresh / "sweep", tmp_path)
+    for name in ("tables.md", "summary.json"):
+        assert (tmp_path / name).read_bytes() == (fresh / "report" / name).read_bytes(), name
+    from arena.records import read_records
+    from arena.splits import split_seeds
+
+    config = json.loads((fresh / "sweep" / "config.json").read_text())
+    driven = set(read_records(fresh / "sweep" / "records")["seed"])
+    assert driven == set(split_seeds("test", 200, 20_000)) and config["eval_offset"] == 20_000
