@@ -65,6 +65,7 @@ def make_env(paper_reward: bool):
 def train(seed: int, steps: int, paper_reward: bool):
     import supersuit as ss
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
 
     # concat_vec_envs_v1 drives a pickled copy of the env it is given, so the seed travels with
@@ -76,6 +77,9 @@ def train(seed: int, steps: int, paper_reward: bool):
     # torch, numpy and random the way SB3 does (the env is seeded through its first reset)
     set_random_seed(seed)
     model = PPO("MlpPolicy", vec, verbose=0)
+    # a logger that writes nowhere (it draws no random numbers): SB3's default would leave an
+    # empty SB3-<time> folder in the system temp folder on every run
+    model.set_logger(Logger(folder=None, output_formats=[]))
     model.learn(total_timesteps=steps)
     vec.close()  # closes the copy's SUMO (libsumo is one simulation per process)
     return model
