@@ -6,10 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from arena.records import write_records
+from arena.records import read_records, write_records
+from arena.splits import split_seeds
 from arena.stats import crossed_bootstrap
 from egos.fig2 import load_sweep, write_report
-from tests.scripts import load_script
+from tests.scripts import ROOT, load_script
 
 EPISODES = list(range(100_000, 100_010))
 SEEDS = (0, 1)
@@ -169,9 +170,7 @@ def test_the_acceptance_power_script_resamples_the_figure_that_the_report_measur
 def test_the_committed_tables_are_what_the_committed_records_give(tmp_path):
     """results/fig2/: its tables.md and summary.json are the regeneration command's output on the
     committed sweep records, byte for byte (a hand edit, or records changed without regenerating, fail)."""
-    from pathlib import Path
-
-    results = Path(__file__).resolve().parents[1] / "results" / "fig2"
+    results = ROOT / "results" / "fig2"
     write_report(results / "sweeps" / "fig2_plain", results / "sweeps" / "fig2_robust", tmp_path)
     for name in ("tables.md", "summary.json"):
         assert (tmp_path / name).read_bytes() == (results / name).read_bytes(), name
@@ -213,15 +212,14 @@ def test_the_outcome_shares_script_splits_a_cell_by_policy_and_training_seed(tmp
 
 
 def test_the_fresh_seed_config_is_the_robust_sweep_with_another_name_and_offset_only():
-    committed = json.loads(open("configs/fig2_robust.json").read())
-    fresh = json.loads(open("results/fig2/fresh_seeds/config.json").read())
+    committed = json.loads((ROOT / "configs" / "fig2_robust.json").read_text())
+    fresh = json.loads((ROOT / "results" / "fig2" / "fresh_seeds" / "config.json").read_text())
     assert fresh.pop("name") != committed.pop("name")
     assert fresh.pop("eval_offset") == 20_000 and "eval_offset" not in committed
     assert fresh == committed
 
 
 def test_same_policies_finds_a_drive_that_is_not_the_committed_one(tmp_path):
-    from arena.records import read_records
     from egos.sweep import run_sweep
     from tests.test_sweep import tiny_sweep
 
@@ -240,15 +238,10 @@ def test_same_policies_finds_a_drive_that_is_not_the_committed_one(tmp_path):
 
 def test_the_fresh_seed_report_is_what_its_committed_records_give(tmp_path):
     """results/fig2/fresh_seeds/report/: egos.fig2 on the committed fresh-seed records, byte for byte."""
-    from pathlib import Path
-
-    fresh = Path(__file__).resolve().parents[1] / "results" / "fig2" / "fresh_seeds"
+    fresh = ROOT / "results" / "fig2" / "fresh_seeds"
     write_report(None, fresh / "sweep", tmp_path)
     for name in ("tables.md", "summary.json"):
         assert (tmp_path / name).read_bytes() == (fresh / "report" / name).read_bytes(), name
-    from arena.records import read_records
-    from arena.splits import split_seeds
-
     config = json.loads((fresh / "sweep" / "config.json").read_text())
     driven = set(read_records(fresh / "sweep" / "records")["seed"])
     assert driven == set(split_seeds("test", 200, 20_000)) and config["eval_offset"] == 20_000

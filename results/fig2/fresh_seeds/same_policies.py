@@ -16,9 +16,11 @@ import sys
 import tempfile
 from pathlib import Path
 
+from arena.config import config_from_dict
 from arena.records import read_records
 from arena.splits import split_seeds
 from egos.evaluate import evaluate
+from egos.sweep import SweepConfig
 
 COMPARED = ["seed", "agent", "route", "outcome", "dt", "min_ttc_s", "min_gap_m", "crossing_time_s", "collision_partner"]
 """What each drive is compared on: everything the drive test and the tables read."""
@@ -28,9 +30,9 @@ def differences(sweep_dir: Path, committed: Path, episodes: int, kind: str = "ac
                 sigma: float = 0.3) -> list[str]:
     """One line per compared policy whose fresh drives differ from the committed ones (empty: all the same)."""
     policies = json.loads((committed / "policies.json").read_text())
-    config = json.loads((committed / "config.json").read_text())
+    sweep = config_from_dict(SweepConfig, json.loads((committed / "config.json").read_text()))
     records = read_records(committed / "records")
-    seeds = split_seeds(config.get("eval_split", "test"), episodes, config.get("eval_offset", 0))
+    seeds = split_seeds(sweep.eval_split, episodes, sweep.eval_offset)
     chosen = [p for p in policies if p["train_kind"] == kind and abs(p["sigma_train"] - sigma) < 1e-9]
     if not chosen:
         raise SystemExit(f"{committed}: no policy trained against {kind} at {sigma:g}")
@@ -39,14 +41,14 @@ def differences(sweep_dir: Path, committed: Path, episodes: int, kind: str = "ac
         mine = records[(records.policy == pi["policy"]) & (records.sigma == sigma)
                        & (records.adversary_mix == f"{kind}:1") & records.seed.isin(seeds)]
         with tempfile.TemporaryDirectory() as tmp:
-            evaluate([str(sweep_dir / pi["checkpoint"])], [sigma], [kind], seeds, scenario=config["train"]["env"]["scenario"],
+            evaluate([str(sweep_dir / pi["checkpoint"])], [sigma], [kind], seeds, scenario=sweep.train.env.scenario,
                      records_dir=Path(tmp) / "records", run="same_policies")
             again = read_records(Path(tmp) / "records")
         # as text: the records' dtypes depend on how a part was written (a cell with no collision
         # has no partner strings), their values do not
         a, b = (frame[COMPARED].astype(str).sort_values(["seed", "agent"]).reset_index(drop=True)
                 for frame in (mine, again))
-        if len(a) != 2 * episodes or not a.equals(b):
+        if len(a) != sweep.train.env.n_egos * episodes or not a.equals(b):
             first = next((i for i in range(min(len(a), len(b))) if not a.iloc[i].equals(b.iloc[i])), min(len(a), len(b)))
             problems.append(f"{pi['policy']}: drive {first} differs ({len(a)} committed drives, {len(b)} again)")
         else:
