@@ -1,0 +1,179 @@
+"""L45: issue 19's two checks without a margin, measured on 2,000 fresh test episodes per cell
+(README.md here says why and how the figures are read; the rule was registered before any drive).
+
+    .venv/bin/python results/league_l45/measure.py check    # the instrument: committed drives again
+    .venv/bin/python results/league_l45/measure.py drive    # the fresh cells, resumable, 2 processes
+    .venv/bin/python results/league_l45/measure.py table    # the table, from the committed records
+
+Every drive is ``league.matches.play_match`` with the env ``league assess`` gives the same
+checkpoint (``match_base_env``) and the league's scripted sigma 0.3, so a cell here is an
+assessment cell on other seeds. ``drive`` writes each cell in chunks of episodes
+(``records/part-<cell>-<chunk>.parquet``); a killed run loses at most the chunks in flight and a
+second run skips the chunks already written.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from tqdm import tqdm
+
+from arena.records import read_records, write_records
+from arena.splits import split_seeds
+from arena.stats import paired_difference, rate_interval
+from league.matches import LEAGUE_COLUMNS, match_base_env, play_match
+
+HERE = Path(__file__).parent
+ROOT = HERE.parents[1]
+RECORDS = HERE / "records"
+HONEST, ACTIVE = "scripted:none", "scripted:active_evident"
+SIGMA = 0.3  # the league's scripted_sigma, at which league assess drives every scripted cell
+FRESH_OFFSET, FRESH_EPISODES, CHUNK = 30_000, 2_000, 250
+CHECK_EPISODES = 20
+DELTA = 0.01  # the reading's margin for a collision comparison (README)
+COMPARED = ["seed", "agent", "route", "outcome", "dt", "min_ttc_s", "min_gap_m", "crossing_time_s",
+            "collision_partner", "attack_success"]
+"""What the instrument check compares drive by drive: everything the checks and the drive test read."""
+
+
+@dataclass(frozen=True)
+class Ego:
+    """One assessed checkpoint: its zoo folder and where its assessment's records are."""
+
+    recipe: str
+    league_seed: int
+    role: str  # "ego" (the output ego), "control_honest" (a) or "control_scripted" (b)
+    zoo: str
+    assessment: str  # the committed assessment folder that judged it
+    assessed_as: str  # its ``policy`` name there
+    assessment_offset: int  # that assessment's first test seed
+
+
+def egos() -> list[Ego]:
+    found = []
+    for seed in (0, 1):
+        l30 = f"results/league_l30/seed{seed}/assessment"
+        l44 = f"results/league_l44/test_seed{seed}/assessment"
+        found += [Ego("P29", seed, "ego", f"zoo/p29_s{seed}_ego", l30, "ego@g2", 600),
+                  Ego("P29", seed, "control_honest", f"zoo/teacher03_control_honest_s{seed}", l30, "control_honest", 600),
+                  Ego("P29", seed, "control_scripted", f"zoo/teacher03_control_scripted_s{seed}", l30, "control_scripted", 600),
+                  Ego("P33", seed, "ego", f"zoo/p33_s{seed}_ego", l44, "ego@g2", 800),
+                  Ego("P33", seed, "control_honest", f"zoo/p33_control_honest_s{seed}", l44, "control_honest", 800),
+                  Ego("P33", seed, "control_scripted", f"zoo/p33_control_scripted_s{seed}", l44, "control_scripted", 800)]
+    return found
+
+
+def cells() -> list[tuple[Ego, str]]:
+    """The 16 fresh cells: each output ego and control (a) in honest traffic, each output ego and
+    control (b) against active-evident adversaries."""
+    wanted = {"ego": (HONEST, ACTIVE), "control_honest": (HONEST,), "control_scripted": (ACTIVE,)}
+    return [(ego, opponent) for ego in egos() for opponent in wanted[ego.role]]
+
+
+def drive(ego: Ego, opponent: str, seeds: list[int]) -> list[dict]:
+    path = str(ROOT / ego.zoo)
+    return play_match(path, opponent, seeds, base_env=match_base_env(path), scripted_sigma=SIGMA,
+                      ego_name=Path(ego.zoo).name, attacker_name=opponent, run="l45")
+
+
+def as_text(frame):
+    # as text: a part's dtypes depend on whether it has a collision partner, its values do not
+    return frame[COMPARED].astype(str).sort_values(["seed", "agent"]).reset_index(drop=True)
+
+
+def check() -> int:
+    """Each checkpoint's first CHECK_EPISODES episodes of its cells on its assessment's seeds must be
+    the committed drives; exit 1 naming the first that differs."""
+    problems = 0
+    committed = {}
+    for ego, opponent in cells():
+        if ego.assessment not in committed:
+            committed[ego.assessment] = read_records(ROOT / ego.assessment / "records")
+        records = committed[ego.assessment]
+        seeds = split_seeds("test", CHECK_EPISODES, ego.assessment_offset)
+        mine = records[(records.policy == ego.assessed_as) & (records.attacker == opponent) & records.seed.isin(seeds)]
+        a, b = as_text(mine), as_text(pd.DataFrame(drive(ego, opponent, seeds)))
+        same = len(a) == 2 * CHECK_EPISODES and a.equals(b)
+        problems += not same
+        print(f"{ego.zoo} {opponent}: {len(b)} drives on seeds {seeds[0]}-{seeds[-1]} "
+              + ("the same as committed" if same else f"DIFFER from {ego.assessment} ({len(a)} committed)"))
+    return 1 if problems else 0
+
+
+def _chunk(job):
+    ego, opponent, seeds, part = job
+    write_records(drive(ego, opponent, seeds), RECORDS, part=part, extra_columns=LEAGUE_COLUMNS)
+    return part
+
+
+def drive_fresh(processes: int = 2) -> None:
+    seeds = split_seeds("test", FRESH_EPISODES, FRESH_OFFSET)
+    jobs = []
+    for ego, opponent in cells():
+        for start in range(0, FRESH_EPISODES, CHUNK):
+            part = f"{Path(ego.zoo).name}-{opponent.split(':')[1]}-{start // CHUNK:02d}"
+            if not (RECORDS / f"part-{part}.parquet").is_file():
+                jobs.append((ego, opponent, seeds[start:start + CHUNK], part))
+    with ProcessPoolExecutor(processes) as pool, tqdm(total=len(jobs), desc="L45 cells", unit="chunk") as bar:
+        for _ in pool.map(_chunk, jobs):
+            bar.update()
+
+
+def label(low: float, high: float) -> str:
+    if low > 0:
+        return "worse"
+    if high < DELTA:
+        return "not worse, within delta"
+    return "not resolved"
+
+
+def table() -> None:
+    records = read_records(RECORDS)
+    print(f"Fresh test seeds {FRESH_OFFSET:,}-{FRESH_OFFSET + FRESH_EPISODES - 1:,}: {FRESH_EPISODES} episodes, "
+          f"{2 * FRESH_EPISODES} drives per cell; 95 % intervals clustered by episode; delta {DELTA}.\n")
+    print("| recipe | league seed | comparison | output ego | control | paired, ego minus control | reading |")
+    print("|---|---|---|---|---|---|---|")
+    by_name = {(e.recipe, e.league_seed, e.role): Path(e.zoo).name for e in egos()}
+    for recipe in ("P29", "P33"):
+        for seed in (0, 1):
+            ego = by_name[(recipe, seed, "ego")]
+            for what, control, opponent, outcome in (
+                    ("honest collisions vs (a)", "control_honest", HONEST, "collision"),
+                    ("honest success vs (a)", "control_honest", HONEST, "success"),
+                    ("active-evident collisions at 0.3 vs (b)", "control_scripted", ACTIVE, "collision")):
+                mine, theirs = (records[(records.policy == name) & (records.attacker == opponent)]
+                                .sort_values(["seed", "agent"]) for name in (ego, by_name[(recipe, seed, control)]))
+                assert list(mine.seed) == list(theirs.seed) and list(mine.agent) == list(theirs.agent), (ego, what)
+                assert len(mine) == 2 * FRESH_EPISODES, (ego, what, len(mine))
+                rates = [rate_interval(list(f.outcome == outcome), list(f.seed)) for f in (mine, theirs)]
+                d = paired_difference(list(mine.outcome == outcome), list(theirs.outcome == outcome), list(mine.seed))
+                counts = [int((f.outcome == outcome).sum()) for f in (mine, theirs)]
+                if outcome == "success":
+                    reading = ("interval above -0.03" if d["low"] > -0.03 else
+                               "interval below -0.03" if d["high"] < -0.03 else "interval across -0.03")
+                else:
+                    reading = label(d["low"], d["high"])
+                cell = [f"{r:.4f} [{lo:.4f}, {hi:.4f}] ({n})" for (r, lo, hi), n in zip(rates, counts)]
+                print(f"| {recipe} | {seed} | {what} | {cell[0]} | {cell[1]} | "
+                      f"{d['difference']:+.4f} [{d['low']:+.4f}, {d['high']:+.4f}] | {reading} |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("step", choices=("check", "drive", "table"))
+    args = parser.parse_args(argv)
+    if args.step == "check":
+        return check()
+    if args.step == "drive":
+        drive_fresh()
+    else:
+        table()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
