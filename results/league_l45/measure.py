@@ -3,7 +3,7 @@
 
     .venv/bin/python results/league_l45/measure.py check    # the instrument: committed drives again
     .venv/bin/python results/league_l45/measure.py drive    # the fresh cells, resumable, 2 processes
-    .venv/bin/python results/league_l45/measure.py table    # the table, from the committed records
+    .venv/bin/python results/league_l45/measure.py table    # table.md, from the committed records
 
 Every drive is ``league.matches.play_match`` with the env ``league assess`` gives the same
 checkpoint (``match_base_env``) and the league's scripted sigma 0.3, so a cell here is an
@@ -16,8 +16,8 @@ from __future__ import annotations
 import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import pandas as pd
 from tqdm import tqdm
@@ -40,8 +40,7 @@ COMPARED = ["seed", "agent", "route", "outcome", "dt", "min_ttc_s", "min_gap_m",
 """What the instrument check compares drive by drive: everything the checks and the drive test read."""
 
 
-@dataclass(frozen=True)
-class Ego:
+class Ego(NamedTuple):
     """One assessed checkpoint: its zoo folder and where its assessment's records are."""
 
     recipe: str
@@ -85,22 +84,27 @@ def as_text(frame):
     return frame[COMPARED].astype(str).sort_values(["seed", "agent"]).reset_index(drop=True)
 
 
+def same_as_committed(ego: Ego, opponent: str, committed, episodes: int = CHECK_EPISODES) -> bool:
+    """True if ``ego``'s first ``episodes`` episodes against ``opponent`` on its assessment's seeds
+    are the drives in ``committed`` (that assessment's records), on every field in COMPARED."""
+    seeds = split_seeds("test", episodes, ego.assessment_offset)
+    mine = committed[(committed.policy == ego.assessed_as) & (committed.attacker == opponent)
+                     & committed.seed.isin(seeds)]
+    a, b = as_text(mine), as_text(pd.DataFrame(drive(ego, opponent, seeds)))
+    return len(a) == 2 * episodes and a.equals(b)
+
+
 def check() -> int:
-    """Each checkpoint's first CHECK_EPISODES episodes of its cells on its assessment's seeds must be
-    the committed drives; exit 1 naming the first that differs."""
+    """The instrument check (README): exit 1, naming each cell whose drives differ."""
     problems = 0
     committed = {}
     for ego, opponent in cells():
         if ego.assessment not in committed:
             committed[ego.assessment] = read_records(ROOT / ego.assessment / "records")
-        records = committed[ego.assessment]
-        seeds = split_seeds("test", CHECK_EPISODES, ego.assessment_offset)
-        mine = records[(records.policy == ego.assessed_as) & (records.attacker == opponent) & records.seed.isin(seeds)]
-        a, b = as_text(mine), as_text(pd.DataFrame(drive(ego, opponent, seeds)))
-        same = len(a) == 2 * CHECK_EPISODES and a.equals(b)
+        same = same_as_committed(ego, opponent, committed[ego.assessment])
         problems += not same
-        print(f"{ego.zoo} {opponent}: {len(b)} drives on seeds {seeds[0]}-{seeds[-1]} "
-              + ("the same as committed" if same else f"DIFFER from {ego.assessment} ({len(a)} committed)"))
+        print(f"{ego.zoo} {opponent}: {2 * CHECK_EPISODES} drives on seeds from {ego.assessment_offset} "
+              + ("the same as committed" if same else f"DIFFER from {ego.assessment}"))
     return 1 if problems else 0
 
 
@@ -131,12 +135,14 @@ def label(low: float, high: float) -> str:
     return "not resolved"
 
 
-def table() -> None:
+def table() -> str:
+    """The L45 table (README) from the records in RECORDS, as Markdown."""
     records = read_records(RECORDS)
-    print(f"Fresh test seeds {FRESH_OFFSET:,}-{FRESH_OFFSET + FRESH_EPISODES - 1:,}: {FRESH_EPISODES} episodes, "
-          f"{2 * FRESH_EPISODES} drives per cell; 95 % intervals clustered by episode; delta {DELTA}.\n")
-    print("| recipe | league seed | comparison | output ego | control | paired, ego minus control | reading |")
-    print("|---|---|---|---|---|---|---|")
+    lines = [f"Fresh test seeds {FRESH_OFFSET:,}-{FRESH_OFFSET + FRESH_EPISODES - 1:,}: {FRESH_EPISODES} episodes, "
+          f"{2 * FRESH_EPISODES} drives per cell; 95 % intervals clustered by episode, counts in brackets; "
+             f"delta {DELTA}.", "",
+             "| recipe | league seed | comparison | output ego | control | paired, ego minus control | reading |",
+             "|---|---|---|---|---|---|---|"]
     by_name = {(e.recipe, e.league_seed, e.role): Path(e.zoo).name for e in egos()}
     for recipe in ("P29", "P33"):
         for seed in (0, 1):
@@ -158,8 +164,9 @@ def table() -> None:
                 else:
                     reading = label(d["low"], d["high"])
                 cell = [f"{r:.4f} [{lo:.4f}, {hi:.4f}] ({n})" for (r, lo, hi), n in zip(rates, counts)]
-                print(f"| {recipe} | {seed} | {what} | {cell[0]} | {cell[1]} | "
-                      f"{d['difference']:+.4f} [{d['low']:+.4f}, {d['high']:+.4f}] | {reading} |")
+                lines.append(f"| {recipe} | {seed} | {what} | {cell[0]} | {cell[1]} | "
+                             f"{d['difference']:+.4f} [{d['low']:+.4f}, {d['high']:+.4f}] | {reading} |")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -171,7 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.step == "drive":
         drive_fresh()
     else:
-        table()
+        text = table()
+        (HERE / "table.md").write_text(text)
+        print(text, end="")
     return 0
 
 

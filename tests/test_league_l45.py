@@ -1,0 +1,42 @@
+"""results/league_l45/measure.py (L45 in results/league.md): the instrument check finds a drive that
+differs from the committed assessment, the committed table is what the committed records give, and
+those records are the registered cells on the registered fresh seeds."""
+from __future__ import annotations
+
+from arena.records import read_records
+from tests.scripts import ROOT, load_script
+
+SCRIPT = "results/league_l45/measure.py"
+
+
+def test_the_registered_cells_are_each_output_ego_against_its_control_in_both_checks():
+    module = load_script(SCRIPT)
+    cells = module.cells()
+    assert len(cells) == 16  # 2 recipes x 2 league seeds x (ego, control) x (honest, active-evident)
+    assert {(ego.role, opponent) for ego, opponent in cells} == {
+        ("ego", module.HONEST), ("ego", module.ACTIVE),
+        ("control_honest", module.HONEST), ("control_scripted", module.ACTIVE)}
+    assert all((ROOT / ego.zoo / "meta.json").is_file() for ego, _ in cells)
+
+
+def test_the_instrument_check_passes_on_committed_drives_and_finds_a_changed_one():
+    module = load_script(SCRIPT)
+    ego, opponent = next((e, o) for e, o in module.cells()
+                         if e.recipe == "P33" and e.league_seed == 1 and e.role == "ego" and o == module.ACTIVE)
+    committed = read_records(ROOT / ego.assessment / "records")
+    assert module.same_as_committed(ego, opponent, committed, episodes=2)
+    first = committed.index[(committed.policy == ego.assessed_as) & (committed.attacker == opponent)
+                            & (committed.seed == ego.assessment_offset)][0]
+    tampered = committed.copy()
+    tampered.loc[first, "dt"] = tampered.loc[first, "dt"] + 0.5
+    assert not module.same_as_committed(ego, opponent, tampered, episodes=2)
+
+
+def test_the_committed_table_is_what_the_committed_records_give():
+    module = load_script(SCRIPT)
+    assert module.table() == (ROOT / "results" / "league_l45" / "table.md").read_text()
+    records = read_records(module.RECORDS)
+    seeds = set(range(module.FRESH_OFFSET, module.FRESH_OFFSET + module.FRESH_EPISODES))
+    for ego, opponent in module.cells():
+        mine = records[(records.policy == ego.zoo.split("/")[-1]) & (records.attacker == opponent)]
+        assert set(mine.seed) == seeds and len(mine) == 2 * module.FRESH_EPISODES, (ego.zoo, opponent)
