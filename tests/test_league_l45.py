@@ -40,3 +40,17 @@ def test_the_committed_table_is_what_the_committed_records_give():
     for ego, opponent in module.cells():
         mine = records[(records.policy == ego.zoo.split("/")[-1]) & (records.attacker == opponent)]
         assert set(mine.seed) == seeds and len(mine) == 2 * module.FRESH_EPISODES, (ego.zoo, opponent)
+
+
+def test_the_committed_readings_are_what_the_committed_records_give_and_the_counts_are_the_assessments():
+    module = load_script(SCRIPT)
+    text = module.readings()
+    assert text == (ROOT / "results" / "league_l45" / "readings.md").read_text()
+    rows = {tuple(c.strip() for c in line.strip("|").split("|")[:5]): line
+            for line in text.splitlines() if line.startswith("| P")}
+    # the registered failures of results/league.md's "Where it stands", by count
+    p29 = rows[("P29", "0", "honest collisions vs (a)", "400 drives, seeds 600-799 (registered)", "8")]
+    assert "| 8 | 4 |" in p29 and p29.count("**fails**") == 3
+    p33 = rows[("P33", "1", "active-evident collisions at 0.3 vs (b)", "400 drives, seeds 800-999 (registered)", "1")]
+    assert "| 1 | 0 |" in p33 and p33.count("**fails**") == 1
+    assert len(rows) == 16

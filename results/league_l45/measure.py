@@ -4,6 +4,7 @@
     .venv/bin/python results/league_l45/measure.py check    # the instrument: committed drives again
     .venv/bin/python results/league_l45/measure.py drive    # the fresh cells, resumable, 2 processes
     .venv/bin/python results/league_l45/measure.py table    # table.md, from the committed records
+    .venv/bin/python results/league_l45/measure.py readings # readings.md: the checks read four ways
 
 Every drive is ``league.matches.play_match`` with the env ``league assess`` gives the same
 checkpoint (``match_base_env``) and the league's scripted sigma 0.3, so a cell here is an
@@ -169,17 +170,67 @@ def table() -> str:
     return "\n".join(lines) + "\n"
 
 
+READINGS = (
+    ("as registered: at most the control's count", lambda n, m, d: n <= m),
+    ("one drive of margin", lambda n, m, d: n <= m + 1),
+    (f"non-inferior at delta {DELTA}: paired upper end under +{DELTA}", lambda n, m, d: d["high"] < DELTA),
+    ("not measurably worse: paired interval reaching 0", lambda n, m, d: d["low"] <= 0),
+)
+"""Ways the acceptance's two collision checks without a margin could read, for the author's ruling
+(README): each takes the ego's and the control's collision counts on the same drives and their
+paired difference."""
+
+
+def comparisons(records, ego: str, control: str, episodes: str):
+    """(check, ego count, control count, paired difference, drives) for issue 19's two collision
+    checks without a margin, from ``records`` (each drive once) of ``ego`` and ``control``s named
+    by role."""
+    for what, role, opponent in (("honest collisions vs (a)", "control_honest", HONEST),
+                                 ("active-evident collisions at 0.3 vs (b)", "control_scripted", ACTIVE)):
+        mine, theirs = (records[(records.policy == name) & (records.attacker == opponent)]
+                        .drop_duplicates(["seed", "agent"]).sort_values(["seed", "agent"])
+                        for name in (ego, control[role]))
+        assert list(mine.seed) == list(theirs.seed) and list(mine.agent) == list(theirs.agent), (ego, what)
+        a, b = list(mine.outcome == "collision"), list(theirs.outcome == "collision")
+        yield what, sum(a), sum(b), paired_difference(a, b, list(mine.seed)), f"{len(a)} drives, {episodes}"
+
+
+def readings() -> str:
+    """readings.md: the two checks without a margin of the registered test runs (L30, L44) and of
+    L45's fresh cells, under each of READINGS."""
+    lines = ["Issue 19's two collision checks without a margin, read four ways (README). Counts: output ego "
+             "against control on the same drives; paired difference with its 95 % interval clustered by episode.", "",
+             "| recipe | league seed | check | drives | ego | control | paired | "
+             + " | ".join(name for name, _ in READINGS) + " |", "|---" * (7 + len(READINGS)) + "|"]
+    fresh = read_records(RECORDS)
+    for recipe in ("P29", "P33"):
+        for seed in (0, 1):
+            mine = [e for e in egos() if e.recipe == recipe and e.league_seed == seed]
+            ego = next(e for e in mine if e.role == "ego")
+            registered = read_records(ROOT / ego.assessment / "records")
+            sources = ((registered, ego.assessed_as, {e.role: e.assessed_as for e in mine},
+                        f"seeds {ego.assessment_offset}-{ego.assessment_offset + 199} (registered)"),
+                       (fresh, Path(ego.zoo).name, {e.role: Path(e.zoo).name for e in mine},
+                        f"seeds {FRESH_OFFSET:,}-{FRESH_OFFSET + FRESH_EPISODES - 1:,} (L45)"))
+            for records, name, control, episodes in sources:
+                for what, n, m, d, drives in comparisons(records, name, control, episodes):
+                    verdicts = " | ".join("holds" if rule(n, m, d) else "**fails**" for _, rule in READINGS)
+                    lines.append(f"| {recipe} | {seed} | {what} | {drives} | {n} | {m} | "
+                                 f"{d['difference']:+.4f} [{d['low']:+.4f}, {d['high']:+.4f}] | {verdicts} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("step", choices=("check", "drive", "table"))
+    parser.add_argument("step", choices=("check", "drive", "table", "readings"))
     args = parser.parse_args(argv)
     if args.step == "check":
         return check()
     if args.step == "drive":
         drive_fresh()
     else:
-        text = table()
-        (HERE / "table.md").write_text(text)
+        name, text = (("table.md", table()) if args.step == "table" else ("readings.md", readings()))
+        (HERE / name).write_text(text)
         print(text, end="")
     return 0
 
