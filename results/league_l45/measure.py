@@ -128,6 +128,15 @@ def drive_fresh(processes: int = 2) -> None:
             bar.update()
 
 
+def paired_drives(records, ego: str, control: str, opponent: str):
+    """``ego``'s and ``control``'s drives against ``opponent`` in ``records``, each drive once, in
+    the same (seed, agent) order: the pairs of every paired difference here."""
+    mine, theirs = (records[(records.policy == name) & (records.attacker == opponent)]
+                    .drop_duplicates(["seed", "agent"]).sort_values(["seed", "agent"]) for name in (ego, control))
+    assert list(mine.seed) == list(theirs.seed) and list(mine.agent) == list(theirs.agent), (ego, control, opponent)
+    return mine, theirs
+
+
 def label(low: float, high: float) -> str:
     if low > 0:
         return "worse"
@@ -152,9 +161,7 @@ def table() -> str:
                     ("honest collisions vs (a)", "control_honest", HONEST, "collision"),
                     ("honest success vs (a)", "control_honest", HONEST, "success"),
                     ("active-evident collisions at 0.3 vs (b)", "control_scripted", ACTIVE, "collision")):
-                mine, theirs = (records[(records.policy == name) & (records.attacker == opponent)]
-                                .sort_values(["seed", "agent"]) for name in (ego, by_name[(recipe, seed, control)]))
-                assert list(mine.seed) == list(theirs.seed) and list(mine.agent) == list(theirs.agent), (ego, what)
+                mine, theirs = paired_drives(records, ego, by_name[(recipe, seed, control)], opponent)
                 assert len(mine) == 2 * FRESH_EPISODES, (ego, what, len(mine))
                 rates = [rate_interval(list(f.outcome == outcome), list(f.seed)) for f in (mine, theirs)]
                 d = paired_difference(list(mine.outcome == outcome), list(theirs.outcome == outcome), list(mine.seed))
@@ -187,10 +194,7 @@ def comparisons(records, ego: str, control: str, episodes: str):
     by role."""
     for what, role, opponent in (("honest collisions vs (a)", "control_honest", HONEST),
                                  ("active-evident collisions at 0.3 vs (b)", "control_scripted", ACTIVE)):
-        mine, theirs = (records[(records.policy == name) & (records.attacker == opponent)]
-                        .drop_duplicates(["seed", "agent"]).sort_values(["seed", "agent"])
-                        for name in (ego, control[role]))
-        assert list(mine.seed) == list(theirs.seed) and list(mine.agent) == list(theirs.agent), (ego, what)
+        mine, theirs = paired_drives(records, ego, control[role], opponent)
         a, b = list(mine.outcome == "collision"), list(theirs.outcome == "collision")
         yield what, sum(a), sum(b), paired_difference(a, b, list(mine.seed)), f"{len(a)} drives, {episodes}"
 
