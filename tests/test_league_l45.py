@@ -54,3 +54,15 @@ def test_the_committed_readings_are_what_the_committed_records_give_and_the_coun
     p33 = rows[("P33", "1", "active-evident collisions at 0.3 vs (b)", "400 drives, seeds 800-999 (registered)", "1")]
     assert "| 1 | 0 |" in p33 and p33.count("**fails**") == 1
     assert len(rows) == 16
+
+
+def test_the_committed_chance_is_what_the_committed_records_give_and_equal_egos_pass_by_luck():
+    module = load_script(SCRIPT)
+    text = module.chance()
+    assert text == (ROOT / "results" / "league_l45" / "chance.md").read_text()
+    shares = {line.split("|")[1].strip(): [float(c) for c in line.strip("|").split("|")[1:]]
+              for line in text.splitlines() if line.startswith("| P")}
+    # P29's egos collide as their controls do (L45), so the checks as registered pass on both
+    # league seeds in a small share of test sets, and no larger a share with ten times the episodes
+    assert 0.05 < shares["P29"][0] < 0.5 and shares["P29"][1] <= shares["P29"][0]
+    assert shares["P33"][1] < 0.05  # P33's seed-1 ego collides measurably more than its control (a)

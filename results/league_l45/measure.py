@@ -5,6 +5,7 @@
     .venv/bin/python results/league_l45/measure.py drive    # the fresh cells, resumable, 2 processes
     .venv/bin/python results/league_l45/measure.py table    # table.md, from the committed records
     .venv/bin/python results/league_l45/measure.py readings # readings.md: the checks read four ways
+    .venv/bin/python results/league_l45/measure.py chance   # chance.md: how often they pass as registered
 
 Every drive is ``league.matches.play_match`` with the env ``league assess`` gives the same
 checkpoint (``match_base_env``) and the league's scripted sigma 0.3, so a cell here is an
@@ -20,6 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import NamedTuple
 
+import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
@@ -224,16 +226,51 @@ def readings() -> str:
     return "\n".join(lines) + "\n"
 
 
+DRAWS = 4000  # bootstrap test sets per sample size in chance()
+
+
+def chance(seed: int = 0) -> str:
+    """chance.md: how often the two checks without a margin, as registered, would pass on both
+    league seeds at once in a fresh test set of 200 (the acceptance's) or 2,000 episodes (L45's),
+    if each recipe's egos drive as they did on L45's episodes: test sets drawn as episode seeds with
+    replacement from L45's (seeded), the same episodes for every cell as in an assessment."""
+    records = read_records(RECORDS)
+    by_name = {(e.recipe, e.league_seed, e.role): Path(e.zoo).name for e in egos()}
+    rng = np.random.default_rng(seed)
+    lines = [f"Issue 19's two collision checks without a margin, as registered (the ego's count at most the "
+             f"control's), passing on both league seeds together in {DRAWS} test sets drawn from L45's "
+             f"{FRESH_EPISODES} episodes (seed {seed}). Honest collisions against (a) and active-evident "
+             "collisions against (b); the acceptance's other four checks are not counted.", "",
+             "| recipe | 200 episodes a cell | 2,000 episodes a cell |", "|---|---|---|"]
+    for recipe in ("P29", "P33"):
+        columns = []  # per comparison: the ego's minus the control's collisions in each episode
+        for league_seed in (0, 1):
+            for control, opponent in (("control_honest", HONEST), ("control_scripted", ACTIVE)):
+                mine, theirs = paired_drives(records, by_name[(recipe, league_seed, "ego")],
+                                             by_name[(recipe, league_seed, control)], opponent)
+                per_drive = (mine.outcome == "collision").to_numpy(int) - (theirs.outcome == "collision").to_numpy(int)
+                columns.append(pd.Series(per_drive).groupby(mine.seed.to_numpy()).sum())
+        table = pd.concat(columns, axis=1)  # episodes x comparisons, every comparison on L45's seeds
+        shares = []
+        for episodes in (200, FRESH_EPISODES):
+            counts = rng.multinomial(episodes, np.full(len(table), 1.0 / len(table)), size=DRAWS)
+            shares.append(float(np.mean(np.all(counts @ table.to_numpy() <= 0, axis=1))))
+        lines.append(f"| {recipe} | {shares[0]:.2f} | {shares[1]:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("step", choices=("check", "drive", "table", "readings"))
+    parser.add_argument("step", choices=("check", "drive", "table", "readings", "chance"))
     args = parser.parse_args(argv)
     if args.step == "check":
         return check()
     if args.step == "drive":
         drive_fresh()
     else:
-        name, text = (("table.md", table()) if args.step == "table" else ("readings.md", readings()))
+        name, text = {"table": ("table.md", table), "readings": ("readings.md", readings),
+                      "chance": ("chance.md", chance)}[args.step]
+        text = text()
         (HERE / name).write_text(text)
         print(text, end="")
     return 0
