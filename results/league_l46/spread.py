@@ -1,12 +1,13 @@
-"""L46: control (a)'s honest collisions over six training seeds per recipe, on L45's fresh test
-episodes (README.md here says why and how it is read; registered before any control was trained).
+"""L46: each recipe's controls over six training seeds, on L45's fresh test episodes: control (a)'s
+honest collisions (L46) and control (b)'s active-evident collisions at sigma 0.3 (L46b). README.md
+here says why and how it is read; each part was registered before its controls were trained.
 
     .venv/bin/python results/league_l46/spread.py drive   # the new controls' cells, resumable, 2 processes
     .venv/bin/python results/league_l46/spread.py table   # table.md, from the committed records
 
 Control seeds 0 and 1 are L45's (their records are in results/league_l45/records); seeds 2-5 were
 trained by the commands in README.md into ``runs/l46/`` (not committed: the commands remake them)
-and drive here by L45's code, honest traffic, the same 2,000 episodes.
+and drive here by L45's code on the same 2,000 episodes as L45's cell of that control.
 """
 from __future__ import annotations
 
@@ -29,27 +30,41 @@ from league.matches import LEAGUE_COLUMNS, match_base_env, play_match  # noqa: E
 
 RECORDS = HERE / "records"
 NEW_SEEDS = (2, 3, 4, 5)
-RECIPES = {"P33": "p33_control_honest_s{seed}", "P29": "p29_control_honest_s{seed}"}
-"""Record names of the new controls; seeds 0 and 1 keep L45's names (their zoo folders)."""
+RECIPES = ("P33", "P29")
+ROLES = {"control_honest": ("ctlA", l45.HONEST, "control (a)", "honest collisions"),
+         "control_scripted": ("ctlB", l45.ACTIVE, "control (b)", "active-evident collisions at sigma 0.3")}
+"""Per control: its run-dir tag, the cell it is compared in, its name and the check's measure."""
 
 
-def new_controls() -> dict[str, Path]:
-    """Record name -> checkpoint of every control trained for L46 (``runs/l46/<recipe>_ctlA_s<seed>``)."""
-    return {RECIPES[recipe].format(seed=seed): l45.ROOT / "runs" / "l46" / f"{recipe.lower()}_ctlA_s{seed}" / "ego"
-            for recipe in RECIPES for seed in NEW_SEEDS}
+def record_name(recipe: str, role: str, seed: int) -> str:
+    """A control's ``policy`` name in the records: L45's zoo folder names for seeds 0 and 1
+    (P29's controls of those seeds are ``teacher03_*``), ``<recipe>_<role>_s<seed>`` for the new ones."""
+    if seed not in NEW_SEEDS:
+        return next(Path(e.zoo).name for e in l45.egos()
+                    if e.recipe == recipe and e.role == role and e.league_seed == seed)
+    return f"{recipe.lower()}_{role}_s{seed}"
+
+
+def new_controls() -> dict[str, tuple[Path, str]]:
+    """Record name -> (checkpoint, opponent) of every control trained for L46
+    (``runs/l46/<recipe>_<ctlA|ctlB>_s<seed>``)."""
+    return {record_name(recipe, role, seed): (l45.ROOT / "runs" / "l46" / f"{recipe.lower()}_{tag}_s{seed}" / "ego",
+                                              opponent)
+            for role, (tag, opponent, _, _) in ROLES.items() for recipe in RECIPES for seed in NEW_SEEDS}
 
 
 def _chunk(job):
-    name, checkpoint, seeds, part = job
-    rows = play_match(str(checkpoint), l45.HONEST, seeds, base_env=match_base_env(str(checkpoint)),
-                      scripted_sigma=l45.SIGMA, ego_name=name, attacker_name=l45.HONEST, run="l46")
+    name, (checkpoint, opponent), seeds, part = job
+    rows = play_match(str(checkpoint), opponent, seeds, base_env=match_base_env(str(checkpoint)),
+                      scripted_sigma=l45.SIGMA, ego_name=name, attacker_name=opponent, run="l46")
     write_records(rows, RECORDS, part=part, extra_columns=LEAGUE_COLUMNS)
 
 
 def drive(processes: int = 2) -> None:
     seeds = split_seeds("test", l45.FRESH_EPISODES, l45.FRESH_OFFSET)
-    jobs = [(name, checkpoint, seeds[start:start + l45.CHUNK], f"{name}-none-{start // l45.CHUNK:02d}")
-            for name, checkpoint in new_controls().items()
+    jobs = [(name, control, seeds[start:start + l45.CHUNK],
+             f"{name}-{control[1].split(':')[1]}-{start // l45.CHUNK:02d}")
+            for name, control in new_controls().items()
             for start in range(0, l45.FRESH_EPISODES, l45.CHUNK)]
     jobs = [job for job in jobs if not (RECORDS / f"part-{job[3]}.parquet").is_file()]
     with ProcessPoolExecutor(processes) as pool, tqdm(total=len(jobs), desc="L46 cells", unit="chunk") as bar:
@@ -58,29 +73,29 @@ def drive(processes: int = 2) -> None:
 
 
 def table() -> str:
-    """table.md: each recipe's controls (a) and league egos in L45's honest cells."""
+    """table.md: per check, each recipe's six controls and its two league egos in L45's cell."""
     records = pd.concat([read_records(l45.RECORDS), read_records(RECORDS)], ignore_index=True)
-    records = records[records.attacker == l45.HONEST]
-    lines = [f"Honest traffic, fresh test seeds {l45.FRESH_OFFSET:,}-{l45.FRESH_OFFSET + l45.FRESH_EPISODES - 1:,} "
-             f"({2 * l45.FRESH_EPISODES} drives each, the same for every ego); 95 % intervals clustered by episode.", "",
-             "| recipe | ego | honest collisions | rate | honest success |", "|---|---|---|---|---|"]
-    for recipe, pattern in RECIPES.items():
-        league = [Path(e.zoo).name for e in l45.egos() if e.recipe == recipe and e.role == "ego"]
-        controls = {seed: Path(e.zoo).name for e in l45.egos()
-                    if e.recipe == recipe and e.role == "control_honest" for seed in [e.league_seed]}
-        controls.update({seed: pattern.format(seed=seed) for seed in NEW_SEEDS})
-        counts = []
-        for label, name in [*((f"league ego, league seed {i}", n) for i, n in enumerate(league)),
-                            *((f"control (a), seed {s}", n) for s, n in sorted(controls.items()))]:
-            drives = records[records.policy == name].drop_duplicates(["seed", "agent"])
-            assert len(drives) == 2 * l45.FRESH_EPISODES, (name, len(drives))
-            crashed = drives.outcome == "collision"
-            rate, low, high = rate_interval(list(crashed), list(drives.seed))
-            if label.startswith("control"):
-                counts.append(int(crashed.sum()))
-            lines.append(f"| {recipe} | {label} | {int(crashed.sum())} | {rate:.4f} [{low:.4f}, {high:.4f}] | "
-                         f"{(drives.outcome == 'success').mean():.4f} |")
-        lines.append(f"| {recipe} | control (a), six seeds: lowest-highest | {min(counts)}-{max(counts)} | | |")
+    lines = [f"Fresh test seeds {l45.FRESH_OFFSET:,}-{l45.FRESH_OFFSET + l45.FRESH_EPISODES - 1:,} "
+             f"({2 * l45.FRESH_EPISODES} drives each, the same for every ego of a cell); 95 % intervals "
+             "clustered by episode."]
+    for role, (_, opponent, control_label, measure) in ROLES.items():
+        lines += ["", f"{control_label}: {measure} ({opponent})", "",
+                  "| recipe | ego | collisions | rate | success |", "|---|---|---|---|---|"]
+        for recipe in RECIPES:
+            league = [Path(e.zoo).name for e in l45.egos() if e.recipe == recipe and e.role == "ego"]
+            counts = []
+            for label, name in [*((f"league ego, league seed {i}", n) for i, n in enumerate(league)),
+                                *((f"{control_label}, seed {seed}", record_name(recipe, role, seed))
+                                  for seed in (0, 1, *NEW_SEEDS))]:
+                drives = records[(records.policy == name) & (records.attacker == opponent)].drop_duplicates(["seed", "agent"])
+                assert len(drives) == 2 * l45.FRESH_EPISODES, (name, opponent, len(drives))
+                crashed = drives.outcome == "collision"
+                rate, low, high = rate_interval(list(crashed), list(drives.seed))
+                if not label.startswith("league"):
+                    counts.append(int(crashed.sum()))
+                lines.append(f"| {recipe} | {label} | {int(crashed.sum())} | {rate:.4f} [{low:.4f}, {high:.4f}] | "
+                             f"{(drives.outcome == 'success').mean():.4f} |")
+            lines.append(f"| {recipe} | {control_label}, six seeds: lowest-highest | {min(counts)}-{max(counts)} | | |")
     return "\n".join(lines) + "\n"
 
 
