@@ -18,7 +18,7 @@ import math
 import os
 import uuid
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import pandas as pd
 
@@ -80,6 +80,19 @@ def read_records(folder: str | Path) -> pd.DataFrame:
     if not parts:
         raise FileNotFoundError(f"{folder}: no record files (part-*.parquet) here")
     return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+
+
+def first_difference(a: pd.DataFrame, b: pd.DataFrame, columns: Sequence[str]) -> int | None:
+    """Where two sets of drive records (e.g. committed ones and the same drives made again) first
+    differ on ``columns``: the row index in (seed, agent) order, the shorter one's length if one
+    is the other's beginning, None if they are the same. Compared as text, because a part's dtypes
+    depend on how it was written (a part without a collision has no partner strings) and its
+    values do not."""
+    a, b = (frame[list(columns)].astype(str).sort_values(["seed", "agent"]).reset_index(drop=True) for frame in (a, b))
+    if a.equals(b):
+        return None
+    shorter = min(len(a), len(b))
+    return next((i for i in range(shorter) if not a.iloc[i].equals(b.iloc[i])), shorter)
 
 
 def outcome_table(records: pd.DataFrame, by: str | list[str] = "policy") -> pd.DataFrame:

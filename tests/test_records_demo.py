@@ -95,3 +95,18 @@ def test_default_demand_never_jams_sumos_drivers(make_env):
         while env.agents:
             env.step({a: 1 for a in env.agents})
     assert worst[0] < 30.0, f"an honest vehicle waited {worst[0]} s"
+
+
+def test_first_difference_compares_values_not_dtypes_in_seed_and_agent_order():
+    import pandas as pd
+
+    from arena.records import first_difference
+
+    a = pd.DataFrame({"seed": [2, 1, 1], "agent": ["ego_0", "ego_1", "ego_0"], "dt": [0.5, 1.0, 0.0],
+                      "collision_partner": [None, None, None]})
+    b = a.iloc[::-1].astype({"dt": "float32"}).reset_index(drop=True)  # other order and dtype, same values
+    columns = ["seed", "agent", "dt", "collision_partner"]
+    assert first_difference(a, b, columns) is None
+    b.loc[b.seed == 2, "dt"] = 0.25  # the last drive in (seed, agent) order
+    assert first_difference(a, b, columns) == 2
+    assert first_difference(a, a[a.seed == 1], columns) == 2  # a beginning of the other: the shorter's length

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from arena.records import read_records, write_records
+from arena.records import first_difference, read_records, write_records
 from arena.splits import split_seeds
 from arena.stats import paired_difference, rate_interval
 from league.matches import LEAGUE_COLUMNS, match_base_env, play_match
@@ -82,19 +82,13 @@ def drive(ego: Ego, opponent: str, seeds: list[int]) -> list[dict]:
                       ego_name=Path(ego.zoo).name, attacker_name=opponent, run="l45")
 
 
-def as_text(frame):
-    # as text: a part's dtypes depend on whether it has a collision partner, its values do not
-    return frame[COMPARED].astype(str).sort_values(["seed", "agent"]).reset_index(drop=True)
-
-
 def same_as_committed(ego: Ego, opponent: str, committed, episodes: int = CHECK_EPISODES) -> bool:
     """True if ``ego``'s first ``episodes`` episodes against ``opponent`` on its assessment's seeds
     are the drives in ``committed`` (that assessment's records), on every field in COMPARED."""
     seeds = split_seeds("test", episodes, ego.assessment_offset)
     mine = committed[(committed.policy == ego.assessed_as) & (committed.attacker == opponent)
                      & committed.seed.isin(seeds)]
-    a, b = as_text(mine), as_text(pd.DataFrame(drive(ego, opponent, seeds)))
-    return len(a) == 2 * episodes and a.equals(b)
+    return len(mine) == 2 * episodes and first_difference(mine, pd.DataFrame(drive(ego, opponent, seeds)), COMPARED) is None
 
 
 def check() -> int:

@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 from arena.config import config_from_dict
-from arena.records import read_records
+from arena.records import first_difference, read_records
 from arena.splits import split_seeds
 from egos.evaluate import evaluate
 from egos.sweep import SweepConfig
@@ -44,15 +44,12 @@ def differences(sweep_dir: Path, committed: Path, episodes: int, kind: str = "ac
             evaluate([str(sweep_dir / pi["checkpoint"])], [sigma], [kind], seeds, scenario=sweep.train.env.scenario,
                      records_dir=Path(tmp) / "records", run="same_policies")
             again = read_records(Path(tmp) / "records")
-        # as text: the records' dtypes depend on how a part was written (a cell with no collision
-        # has no partner strings), their values do not
-        a, b = (frame[COMPARED].astype(str).sort_values(["seed", "agent"]).reset_index(drop=True)
-                for frame in (mine, again))
-        if len(a) != sweep.train.env.n_egos * episodes or not a.equals(b):
-            first = next((i for i in range(min(len(a), len(b))) if not a.iloc[i].equals(b.iloc[i])), min(len(a), len(b)))
-            problems.append(f"{pi['policy']}: drive {first} differs ({len(a)} committed drives, {len(b)} again)")
+        first = first_difference(mine, again, COMPARED)
+        if len(mine) != sweep.train.env.n_egos * episodes or first is not None:
+            first = len(mine) if first is None else first
+            problems.append(f"{pi['policy']}: drive {first} differs ({len(mine)} committed drives, {len(again)} again)")
         else:
-            print(f"{pi['policy']}: {len(a)} drives on seeds {seeds[0]}-{seeds[-1]}, the same as committed")
+            print(f"{pi['policy']}: {len(mine)} drives on seeds {seeds[0]}-{seeds[-1]}, the same as committed")
     return problems
 
 
