@@ -76,10 +76,15 @@ def cells() -> list[tuple[Ego, str]]:
     return [(ego, opponent) for ego in egos() for opponent in wanted[ego.role]]
 
 
-def drive(ego: Ego, opponent: str, seeds: list[int]) -> list[dict]:
-    path = str(ROOT / ego.zoo)
-    return play_match(path, opponent, seeds, base_env=match_base_env(path), scripted_sigma=SIGMA,
-                      ego_name=Path(ego.zoo).name, attacker_name=opponent, run="l45")
+def drive(checkpoint: str, name: str, opponent: str, seeds: list[int], run: str = "l45") -> list[dict]:
+    """The drive records of ``checkpoint`` (recorded as ``name``) against ``opponent`` on ``seeds``."""
+    return play_match(checkpoint, opponent, seeds, base_env=match_base_env(checkpoint), scripted_sigma=SIGMA,
+                      ego_name=name, attacker_name=opponent, run=run)
+
+
+def fresh_cell(ego: Ego, opponent: str) -> tuple[str, str, str]:
+    """(record name, checkpoint, opponent) of one of L45's cells, as :func:`drive_fresh` takes it."""
+    return Path(ego.zoo).name, str(ROOT / ego.zoo), opponent
 
 
 def same_as_committed(ego: Ego, opponent: str, committed, episodes: int = CHECK_EPISODES) -> bool:
@@ -88,7 +93,9 @@ def same_as_committed(ego: Ego, opponent: str, committed, episodes: int = CHECK_
     seeds = split_seeds("test", episodes, ego.assessment_offset)
     mine = committed[(committed.policy == ego.assessed_as) & (committed.attacker == opponent)
                      & committed.seed.isin(seeds)]
-    return len(mine) == 2 * episodes and first_difference(mine, pd.DataFrame(drive(ego, opponent, seeds)), COMPARED) is None
+    name, checkpoint, _ = fresh_cell(ego, opponent)
+    again = pd.DataFrame(drive(checkpoint, name, opponent, seeds))
+    return len(mine) == 2 * episodes and first_difference(mine, again, COMPARED) is None
 
 
 def check() -> int:
@@ -106,20 +113,20 @@ def check() -> int:
 
 
 def _chunk(job):
-    ego, opponent, seeds, part = job
-    write_records(drive(ego, opponent, seeds), RECORDS, part=part, extra_columns=LEAGUE_COLUMNS)
-    return part
+    name, checkpoint, opponent, seeds, folder, part, run = job
+    write_records(drive(checkpoint, name, opponent, seeds, run), folder, part=part, extra_columns=LEAGUE_COLUMNS)
 
 
-def drive_fresh(processes: int = 2) -> None:
+def drive_fresh(cells: list[tuple[str, str, str]], folder: Path = RECORDS, run: str = "l45",
+                processes: int = 2) -> None:
+    """Each (record name, checkpoint, opponent) of ``cells`` on the fresh episodes, CHUNK episodes
+    to a part (``folder/part-<name>-<kind>-<chunk>.parquet``), skipping the parts already written."""
     seeds = split_seeds("test", FRESH_EPISODES, FRESH_OFFSET)
-    jobs = []
-    for ego, opponent in cells():
-        for start in range(0, FRESH_EPISODES, CHUNK):
-            part = f"{Path(ego.zoo).name}-{opponent.split(':')[1]}-{start // CHUNK:02d}"
-            if not (RECORDS / f"part-{part}.parquet").is_file():
-                jobs.append((ego, opponent, seeds[start:start + CHUNK], part))
-    with ProcessPoolExecutor(processes) as pool, tqdm(total=len(jobs), desc="L45 cells", unit="chunk") as bar:
+    jobs = [(name, checkpoint, opponent, seeds[start:start + CHUNK], folder,
+             f"{name}-{opponent.split(':')[1]}-{start // CHUNK:02d}", run)
+            for name, checkpoint, opponent in cells for start in range(0, FRESH_EPISODES, CHUNK)]
+    jobs = [job for job in jobs if not (folder / f"part-{job[5]}.parquet").is_file()]
+    with ProcessPoolExecutor(processes) as pool, tqdm(total=len(jobs), desc=f"{run} cells", unit="chunk") as bar:
         for _ in pool.map(_chunk, jobs):
             bar.update()
 
@@ -260,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.step == "check":
         return check()
     if args.step == "drive":
-        drive_fresh()
+        drive_fresh([fresh_cell(ego, opponent) for ego, opponent in cells()])
     else:
         name, text = {"table": ("table.md", table), "readings": ("readings.md", readings),
                       "chance": ("chance.md", chance)}[args.step]

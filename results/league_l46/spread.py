@@ -13,20 +13,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pandas as pd
-from tqdm import tqdm
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE.parent / "league_l45"))
 import measure as l45  # noqa: E402  (L45's cells, seeds and pairing: one definition of each)
 
-from arena.records import read_records, write_records  # noqa: E402
-from arena.splits import split_seeds  # noqa: E402
+from arena.records import read_records  # noqa: E402
 from arena.stats import rate_interval  # noqa: E402
-from league.matches import LEAGUE_COLUMNS, match_base_env, play_match  # noqa: E402
 
 RECORDS = HERE / "records"
 NEW_SEEDS = (2, 3, 4, 5)
@@ -53,23 +49,9 @@ def new_controls() -> dict[str, tuple[Path, str]]:
             for role, (tag, opponent, _, _) in ROLES.items() for recipe in RECIPES for seed in NEW_SEEDS}
 
 
-def _chunk(job):
-    name, (checkpoint, opponent), seeds, part = job
-    rows = play_match(str(checkpoint), opponent, seeds, base_env=match_base_env(str(checkpoint)),
-                      scripted_sigma=l45.SIGMA, ego_name=name, attacker_name=opponent, run="l46")
-    write_records(rows, RECORDS, part=part, extra_columns=LEAGUE_COLUMNS)
-
-
-def drive(processes: int = 2) -> None:
-    seeds = split_seeds("test", l45.FRESH_EPISODES, l45.FRESH_OFFSET)
-    jobs = [(name, control, seeds[start:start + l45.CHUNK],
-             f"{name}-{control[1].split(':')[1]}-{start // l45.CHUNK:02d}")
-            for name, control in new_controls().items()
-            for start in range(0, l45.FRESH_EPISODES, l45.CHUNK)]
-    jobs = [job for job in jobs if not (RECORDS / f"part-{job[3]}.parquet").is_file()]
-    with ProcessPoolExecutor(processes) as pool, tqdm(total=len(jobs), desc="L46 cells", unit="chunk") as bar:
-        for _ in pool.map(_chunk, jobs):
-            bar.update()
+def drive() -> None:
+    l45.drive_fresh([(name, str(checkpoint), opponent) for name, (checkpoint, opponent) in new_controls().items()],
+                    RECORDS, run="l46")
 
 
 def table() -> str:
