@@ -14,7 +14,8 @@ episode are a cluster, not independent draws. Every interval here clusters by ep
   McNemar's exact test on the discordant drives (:func:`mcnemar_exact`).
 * :func:`crossed_bootstrap`: a mean over training seeds and episodes, each training seed's
   policies driven on the same episodes, with an interval that carries both the learner's spread
-  between seeds and the traffic's between episodes.
+  between seeds and the traffic's between episodes; :func:`crossed_bootstrap_difference` the same
+  for the difference of two recipes, each with its own training seeds, on the same episodes.
 """
 from __future__ import annotations
 
@@ -107,6 +108,21 @@ def paired_difference(a: Sequence[bool], b: Sequence[bool], clusters: Sequence |
             "only_a": only_a, "only_b": only_b, "mcnemar_p": mcnemar_exact(only_a, only_b)}
 
 
+def _seeds_by_episodes(table, caller: str) -> np.ndarray:
+    """``table`` as a float array, refused unless it is a full (training seeds x episodes) table."""
+    table = np.asarray(table, dtype=float)
+    if table.ndim != 2 or table.size == 0:
+        raise ValueError(f"{caller}: needs a non-empty (seeds x episodes) table, got shape {table.shape}")
+    if np.isnan(table).any():
+        raise ValueError(f"{caller}: the table has gaps (NaN); every seed must have every episode")
+    return table
+
+
+def _resample_weights(rng: np.random.Generator, size: int, resamples: int) -> np.ndarray:
+    """(resamples x size) bootstrap weights: how often each of ``size`` units is drawn, over ``size``."""
+    return rng.multinomial(size, np.full(size, 1.0 / size), size=resamples) / size
+
+
 def crossed_bootstrap(table, *, resamples: int = 4000, seed: int = 0) -> tuple[float, float, float]:
     """(mean, low, high) of a (training seeds x episodes) table of per-cell values (e.g. an
     episode's mean DT over its egos, or a paired difference of two policies on that episode)
@@ -115,15 +131,35 @@ def crossed_bootstrap(table, *, resamples: int = 4000, seed: int = 0) -> tuple[f
     interval widens with the spread between training seeds as well as between episodes (it is
     mildly conservative). With one training seed it is the episode-clustered bootstrap. The draws
     come from ``seed``, so the same table gives the same interval, bit for bit."""
-    table = np.asarray(table, dtype=float)
-    if table.ndim != 2 or table.size == 0:
-        raise ValueError(f"crossed_bootstrap: needs a non-empty (seeds x episodes) table, got shape {table.shape}")
-    if np.isnan(table).any():
-        raise ValueError("crossed_bootstrap: the table has gaps (NaN); every seed must have every episode")
+    table = _seeds_by_episodes(table, "crossed_bootstrap")
     rows, columns = table.shape
     rng = np.random.default_rng(seed)
-    row_weights = rng.multinomial(rows, np.full(rows, 1.0 / rows), size=resamples) / rows
-    column_weights = rng.multinomial(columns, np.full(columns, 1.0 / columns), size=resamples) / columns
+    row_weights = _resample_weights(rng, rows, resamples)
+    column_weights = _resample_weights(rng, columns, resamples)
     means = np.einsum("bs,se,be->b", row_weights, table, column_weights)
     low, high = np.percentile(means, [2.5, 97.5])
     return float(table.mean()), float(low), float(high)
+
+
+def crossed_bootstrap_difference(first, second, *, resamples: int = 4000,
+                                 seed: int = 0) -> tuple[float, float, float]:
+    """(difference, low, high): the mean of ``first`` minus the mean of ``second``, two (training
+    seeds x episodes) tables of two recipes whose policies drove the same episodes (the same
+    columns) but come from separate training runs (rows that do not pair), with the 95 %
+    percentile interval of the crossed bootstrap: each recipe's seeds are resampled on their own,
+    the shared episodes once for both, so the interval carries both recipes' spread between
+    training seeds and the traffic's between episodes while the traffic stays paired. Seeded as
+    :func:`crossed_bootstrap`."""
+    first = _seeds_by_episodes(first, "crossed_bootstrap_difference")
+    second = _seeds_by_episodes(second, "crossed_bootstrap_difference")
+    if first.shape[1] != second.shape[1]:
+        raise ValueError(f"crossed_bootstrap_difference: {first.shape[1]} episodes against {second.shape[1]}; "
+                         "both recipes must drive the same episodes")
+    rng = np.random.default_rng(seed)
+    first_weights = _resample_weights(rng, first.shape[0], resamples)
+    second_weights = _resample_weights(rng, second.shape[0], resamples)
+    column_weights = _resample_weights(rng, first.shape[1], resamples)
+    differences = (np.einsum("bs,se,be->b", first_weights, first, column_weights)
+                   - np.einsum("bs,se,be->b", second_weights, second, column_weights))
+    low, high = np.percentile(differences, [2.5, 97.5])
+    return float(first.mean() - second.mean()), float(low), float(high)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from arena.splits import SPLITS, draw_training_seed, split_of, split_seeds
-from arena.stats import (Z95, cluster_variance_of_mean, mcnemar_exact, mean_interval, paired_difference,
-                         rate_interval, wilson_interval)
+from arena.stats import (Z95, cluster_variance_of_mean, crossed_bootstrap, crossed_bootstrap_difference,
+                         mcnemar_exact, mean_interval, paired_difference, rate_interval, wilson_interval)
 
 
 def wilson_by_hand(k: float, n: float, z: float = Z95) -> tuple[float, float]:
@@ -76,3 +76,23 @@ def test_mcnemar_exact_and_the_paired_difference():
     assert result["high"] - result["difference"] == pytest.approx(Z95 * math.sqrt(1.5 * (24 / 9) / 36))
     with pytest.raises(ValueError, match="pair them first"):
         paired_difference([1, 0], [1])
+
+
+def test_the_difference_of_two_recipes_keeps_the_shared_episodes_paired_and_each_recipes_seed_spread():
+    rng = np.random.default_rng(2)
+    episodes = rng.normal(0.0, 1.0, size=300)  # traffic that moves both recipes alike
+    league, control = np.tile(episodes + 0.5, (4, 1)), np.tile(episodes, (6, 1))
+    difference, low, high = crossed_bootstrap_difference(league, control)
+    assert difference == pytest.approx(0.5) and low == pytest.approx(0.5) and high == pytest.approx(0.5)
+    # unpaired, the episodes' spread would swamp a 0.5 gap: the pairing is what makes it exact here
+    _, low_one, high_one = crossed_bootstrap(control)
+    assert high_one - low_one > 0.1
+    # each recipe's spread between its seeds widens the interval, and it is seeded
+    apart = league + np.array([[-1.0], [-0.3], [0.3], [1.0]])
+    difference, low, high = crossed_bootstrap_difference(apart, control)
+    assert difference == pytest.approx(0.5) and low < 0.0 < 0.5 < high
+    assert crossed_bootstrap_difference(apart, control) == (difference, low, high)
+    with pytest.raises(ValueError, match="300 episodes against 299"):
+        crossed_bootstrap_difference(league, control[:, 1:])
+    with pytest.raises(ValueError, match="gaps"):
+        crossed_bootstrap_difference(league, np.full((2, 300), np.nan))
