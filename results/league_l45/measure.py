@@ -260,21 +260,28 @@ def chance(seed: int = 0) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("step", choices=("check", "drive", "table", "readings", "chance"))
-    args = parser.parse_args(argv)
-    if args.step == "check":
-        return check()
-    if args.step == "drive":
-        drive_fresh([fresh_cell(ego, opponent) for ego, opponent in cells()])
-    else:
-        name, text = {"table": ("table.md", table), "readings": ("readings.md", readings),
-                      "chance": ("chance.md", chance)}[args.step]
-        text = text()
-        (HERE / name).write_text(text)
-        print(text, end="")
+def run_step(description: str, folder: Path, actions: dict, writers: dict, argv: list[str] | None = None) -> int:
+    """The command line of a measurement script here and in its sibling folders: one step by name,
+    either an action (``actions``: name -> function, whose int result, if any, is the exit status)
+    or a page (``writers``: name -> (file name, function returning its text), written into
+    ``folder`` and printed)."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("step", choices=(*actions, *writers))
+    step = parser.parse_args(argv).step
+    if step in actions:
+        return actions[step]() or 0
+    name, page = writers[step]
+    text = page()
+    (folder / name).write_text(text)
+    print(text, end="")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_step(__doc__.splitlines()[0], HERE,
+                    {"check": check, "drive": lambda: drive_fresh([fresh_cell(ego, opponent) for ego, opponent in cells()])},
+                    {"table": ("table.md", table), "readings": ("readings.md", readings), "chance": ("chance.md", chance)},
+                    argv)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ and drive here by L45's code on the same 2,000 episodes as L45's cell of that co
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -82,16 +81,7 @@ def table() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("step", choices=("drive", "table"))
-    args = parser.parse_args(argv)
-    if args.step == "drive":
-        drive()
-    else:
-        text = table()
-        (HERE / "table.md").write_text(text)
-        print(text, end="")
-    return 0
+    return l45.run_step(__doc__.splitlines()[0], HERE, {"drive": drive}, {"table": ("table.md", table)}, argv)
 
 
 if __name__ == "__main__":
