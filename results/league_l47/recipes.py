@@ -31,6 +31,10 @@ RECIPE = "P33"
 NEW_SEEDS = (2, 3, 4, 5)
 SEEDS = (0, 1, *NEW_SEEDS)
 OUTPUT_EGO = "ego@g2"  # the last snapshot: P33's output ego by L44's rule
+REMAKE = "p33_ego_s0_remake"
+"""League seed 0 trained again for the reproduction check (README.md): not bit-identical to L44's,
+so it drives too and is reported apart, as added after the registration; the recipe-level figures
+leave it out."""
 CHECKS = (
     # (what is compared, the control's role, the cell, the outcome counted, the reading's kind)
     ("honest collisions", "control_honest", l45.HONEST, "collision", "collisions"),
@@ -61,6 +65,7 @@ def league_checkpoint(seed: int, runs: Path = l45.ROOT / "runs" / "l47") -> Path
 def drive() -> None:
     cells = [(league_record_name(seed), str(league_checkpoint(seed)), opponent)
              for seed in NEW_SEEDS for opponent in (l45.HONEST, l45.ACTIVE)]
+    cells += [(REMAKE, str(league_checkpoint(0)), opponent) for opponent in (l45.HONEST, l45.ACTIVE)]
     l45.drive_fresh(cells, RECORDS, run="l47")
 
 
@@ -130,6 +135,13 @@ def table() -> str:
         lines.append(f"| {name} against {l46.ROLES[role][2]} | {mine.mean():.4f} | {theirs.mean():.4f} | "
                      f"{difference:+.4f} [{low:+.4f}, {high:+.4f}] | {reading(kind, low, high)} | "
                      f"{passing} of {len(mine_counts) * len(their_counts)} |")
+    lines += ["", "Added after the registration: league seed 0 trained again (the reproduction check), beside "
+              "L44's seed-0 league ego; counts of the same drives.", "",
+              "| league ego | " + " | ".join(name for name, *_ in CHECKS) + " |", "|---|" + "---|" * len(CHECKS)]
+    for label, name in (("L44's, league seed 0", league[0]), ("the remake, league seed 0", REMAKE)):
+        counts = [int(round(outcome_table(records, [name], opponent, outcome).sum() * 2))
+                  for _, _, opponent, outcome, _ in CHECKS]
+        lines.append(f"| {label} | " + " | ".join(str(count) for count in counts) + " |")
     return "\n".join(lines) + "\n"
 
 
