@@ -15,7 +15,7 @@ from league.matches import Opponents, RoleView, play_match
 from league.rollouts import RayPPO
 from league.run import League
 from league.store import LeagueStore
-from tests.test_league import TINY
+from tests.test_league import TINY, _weights
 
 ray = pytest.importorskip("ray")
 
@@ -81,12 +81,23 @@ def test_a_killed_training_actor_drops_its_fragment_and_training_goes_on(pool):
     assert model.rollout_buffer.full and model.rollout_buffer.buffer_size == 256
 
 
-def test_a_two_generation_league_on_ray(pool, tmp_path):
-    league = League(tmp_path / "run", load_league_config(None, {**TINY, "runtime": {"workers": 2}}), pool=pool)
-    league.run()
-    league.close()
+def test_a_two_generation_league_on_ray_repeats_itself_bit_for_bit(pool, tmp_path):
+    """Two runs of one config on the same actors: the same snapshots, weights hash for weights
+    hash, and the same matches (L47 found a remake of a league seed that differed from its
+    original from the first attacker phase on; on one host and one pool this must not happen)."""
+    config = load_league_config(None, {**TINY, "runtime": {"workers": 2}})
+    for name in ("run", "again"):
+        league = League(tmp_path / name, config, pool=pool)
+        league.run()
+        league.close()
     store = LeagueStore(tmp_path / "run")
     assert store.committed_phases() == 4
-    assert {p.name for p in store.players() if not p.fixed} == {"ego@g0", "attacker@g0", "ego@g1", "attacker@g1"}
+    names = ["ego@g0", "attacker@g0", "ego@g1", "attacker@g1"]
+    assert {p.name for p in store.players() if not p.fixed} == set(names)
     assert all(m["drives"] == 2 * TINY["eval_episodes"] for m in store.matches())
     store.close()
+    assert _weights(tmp_path / "run", names) == _weights(tmp_path / "again", names)
+    drop = ("train_s", "evaluate_s")
+    matches = [[{k: v for k, v in m.items() if k not in drop} for m in LeagueStore(tmp_path / r).matches()]
+               for r in ("run", "again")]
+    assert matches[0] == matches[1]
