@@ -6,8 +6,9 @@ A checkpoint here is a folder of two files, neither of which can:
 * ``weights.safetensors``: the policy's ``state_dict`` (tensors only; safetensors parses a JSON
   header and raw bytes, nothing else);
 * ``meta.json``: format version, algorithm, observation layout and size, action count, the
-  network architecture (head sizes and the observation encoder as data, ``egos.extractors``), the resolved config, package versions, the git revision, and the
-  SHA-256 of the weights file.
+  network architecture (head sizes and the observation encoder as data, ``egos.extractors``),
+  the resolved config, where it was made (``egos.provenance``: package versions, the host's CPU
+  and instruction set, the git revision), and the SHA-256 of the weights file.
 
 Loading reads the JSON, checks the weights' SHA-256 against it (a truncated or tampered file is
 one clear :class:`CheckpointError`), rebuilds the policy from the metadata, loads the tensors
@@ -21,9 +22,7 @@ import hashlib
 import json
 import os
 import shutil
-import subprocess
 import uuid
-from importlib import metadata
 from pathlib import Path
 
 import gymnasium
@@ -36,6 +35,7 @@ from stable_baselines3.dqn.policies import DQNPolicy
 
 from egos import inference
 from egos.extractors import extractor_kwargs, extractor_meta
+from egos.provenance import provenance
 
 FORMAT_VERSION = 1
 POLICY_CLASSES = {"ppo": ActorCriticPolicy, "dqn": DQNPolicy}
@@ -52,25 +52,6 @@ def file_sha256(path: Path) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
-
-
-def versions() -> dict[str, str]:
-    out = {}
-    for name in ("arena-av", "torch", "stable-baselines3", "gymnasium", "pettingzoo", "libsumo", "numpy"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def git_revision() -> str:
-    try:
-        result = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                                cwd=Path(__file__).resolve().parent)
-        return result.stdout.strip() or "unknown"
-    except (OSError, subprocess.TimeoutExpired):
-        return "unknown"
 
 
 def stored_tensors(policy: BasePolicy) -> tuple[dict, dict[str, str]]:
@@ -110,8 +91,7 @@ def save_checkpoint(policy: BasePolicy, path: str | Path, *, algorithm: str, obs
             "net_arch": policy.net_arch,
             "features_extractor": extractor_meta(policy),
             "config": config,
-            "versions": versions(),
-            "git_revision": git_revision(),
+            **provenance(),  # versions, host, git_revision, git_dirty
             "weights_sha256": file_sha256(tmp / WEIGHTS),
             **(extra or {}),
         }

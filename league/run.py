@@ -18,12 +18,18 @@ Phases, in order: for each generation g, (g, "ego") then (g, "attacker"). A phas
 4. evaluates the snapshot against every player of the other role on the same seeds
    (``eval_episodes`` each; phase 0 also plays the fixed members against each other once),
    writing each drive to ``records/``;
-5. commits snapshot, matches, payoff and ratings in one transaction (``league.store``).
+5. commits snapshot, matches, payoff and ratings in one transaction (``league.store``), with
+   the phase's provenance (``egos.provenance``: versions, host, git revision, Ray actor
+   restarts), as the snapshot's checkpoint carries its own.
 
 A killed run resumes at the first uncommitted phase (``python -m league train --resume``); work
 of the interrupted phase is redone from its start, its checkpoint and record parts overwritten.
 With ``runtime.workers`` > 0 training fragments and evaluation episodes run on Ray actors
 (``league.rollouts``); the numbers do not depend on it except through floating-point order.
+Two things change a phase's numbers without any change of config: an actor restarted during
+training (its fragment is redone with new episodes) and another host or software stack (other
+kernels round differently). Both are recorded per phase; a run resumed where the committed
+phases' record differs says what differs before it goes on.
 """
 from __future__ import annotations
 
@@ -43,6 +49,7 @@ from arena.splits import split_seeds
 from egos.checkpoint import save_checkpoint
 from egos.learner import make_learner
 from egos.policies import make_policy
+from egos.provenance import differences, provenance
 from egos.threads import torch_threads
 from league import payoff as payoff_table
 from league.config import LeagueConfig
@@ -59,6 +66,11 @@ def phase_plan(generations: int) -> list[tuple[int, str]]:
 
 def phase_seed(seed: int, phase: int) -> int:
     return int(np.random.default_rng([seed, phase]).integers(0, 2**31 - 1))
+
+
+def actor_restarts(pool) -> int:
+    """Ray actor restarts ``pool`` has seen so far (0 without a pool)."""
+    return 0 if pool is None else sum(pool.restarts)
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -134,6 +146,12 @@ class League:
         done = self.store.committed_phases()
         if done:
             print(f"resuming {self.run_dir}: {done} of {len(plan)} phases committed")
+            recorded = self.store.phase_provenance()
+            if done - 1 in recorded:
+                changed = differences(recorded[done - 1], provenance())
+                if changed:
+                    print(f"warning: phase {done - 1} was computed elsewhere, so the phases to come need not be "
+                          f"what one sitting would have given: " + "; ".join(changed))
         for phase in range(done, len(plan)):
             generation, role = plan[phase]
             self.run_phase(phase, generation, role)
@@ -141,6 +159,7 @@ class League:
     def run_phase(self, phase: int, generation: int, role: str) -> None:
         c = self.config
         opponents = self.opponents(role)
+        restarts = actor_restarts(self.pool)
         start = time.time()
         snap = snapshot(role, generation, f"checkpoints/{role}@g{generation}")
         steps = c.ego_steps if role == "ego" else c.attacker_steps
@@ -149,12 +168,16 @@ class League:
         start = time.time()
         matches = self.evaluate(snap, phase)
         evaluate_s = time.time() - start
+        restarts = actor_restarts(self.pool) - restarts
+        record = {**provenance(), "rollout_workers": 0 if self.pool is None else len(self.pool),
+                  "actor_restarts": restarts}
         self.store.commit_phase(phase=phase, generation=generation, role=role, snapshot=snap, agent_steps=steps,
                                 train_s=train_s, evaluate_s=evaluate_s, matches=matches, decay=c.payoff_decay,
-                                elo_k=c.elo_k)
+                                elo_k=c.elo_k, provenance=record)
         line = ", ".join(f"{m['ego']} vs {m['attacker']}: {m['successes']}/{m['drives']}" for m in matches)
-        print(f"phase {phase} committed: {snap.name} ({train_s:.0f} s training, {evaluate_s:.0f} s evaluation); "
-              f"attack successes {line}")
+        faults = f"; {restarts} Ray actor restart(s), recorded" if restarts else ""
+        print(f"phase {phase} committed: {snap.name} ({train_s:.0f} s training, {evaluate_s:.0f} s evaluation"
+              f"{faults}); attack successes {line}")
 
     def train(self, role: str, opponents: Opponents, steps: int, phase: int, snap: Player) -> None:
         c = self.config
@@ -218,10 +241,15 @@ def train_role(role: str, learner, opponents: Opponents, steps: int, *, seed: in
         model = make_learner(learner, view, seed=seed, layout=layout, runtime=runtime,
                              tensorboard=Path(root) / "tensorboard", role=role, teacher=teacher,
                              steps_before=steps_before, weights_from=weights_from, **ray_args)
+        restarts = actor_restarts(pool)
         try:
             model.learn(total_timesteps=steps, callback=_Progress(bar), tb_log_name=name)
         finally:
             view.close()
+    # a restart during training redid a fragment with new episodes: the weights are not the ones a
+    # fault-free run gives, so the checkpoint says so
     return save_checkpoint(model.policy, checkpoint, algorithm="ppo", observation_layout=layout, config=config,
                            extra={"role": role, "name": name, "agent_steps": int(model.num_timesteps),
-                                  "opponents": dataclasses.asdict(opponents)})
+                                  "opponents": dataclasses.asdict(opponents),
+                                  "rollout_workers": 0 if pool is None else len(pool),
+                                  "actor_restarts": actor_restarts(pool) - restarts})

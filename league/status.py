@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from league import payoff as payoff_table
+from egos.provenance import host_line
 from league.run import phase_plan
 from league.store import LeagueStore
 
@@ -23,11 +24,15 @@ def status_text(run_dir: str | Path) -> str:
         frame = payoff_table.matrix(table, egos, attackers)
         lines += ["", "Payoff: attack success rate (rows egos, columns attackers; decayed counts; nan = not played)",
                   frame.to_string(float_format=lambda v: f"{v:.2f}", na_rep="nan")]
-        phases = store.phases()
+        phases, recorded = store.phases(), store.phase_provenance()
         if phases:
-            lines += ["", f"{'phase':>5} {'snapshot':<16} {'steps':>8} {'train s':>8} {'eval s':>7}"]
+            # restarts: Ray actors restarted during the phase ("-": not recorded, an older store)
+            lines += ["", f"{'phase':>5} {'snapshot':<16} {'steps':>8} {'train s':>8} {'eval s':>7} {'restarts':>8}"]
             lines += [f"{ph['phase']:>5} {ph['snapshot']:<16} {ph['agent_steps']:>8} {ph['train_s']:>8.0f} "
-                      f"{ph['evaluate_s']:>7.0f}" for ph in phases]
+                      f"{ph['evaluate_s']:>7.0f} {recorded.get(ph['phase'], {}).get('actor_restarts', '-'):>8}"
+                      for ph in phases]
+            hosts = sorted({host_line(r) for r in recorded.values()})
+            lines += [""] + ([f"computed on: {h}" for h in hosts] or ["computed on: not recorded"])
         return "\n".join(lines)
     finally:
         store.close()

@@ -3,7 +3,9 @@
 A league run directory holds
 
 * ``league.sqlite``: the config, players, committed phases, match results, the decayed payoff
-  table and ratings (with their history);
+  table and ratings (with their history), and each phase's provenance (``egos.provenance``:
+  versions, host, git revision, and how many Ray actors were restarted during it; a meta row
+  per phase, so stores written before it was recorded read as they are);
 * ``checkpoints/<player>/``: one immutable checkpoint per snapshot (``egos.checkpoint``: written
   atomically, safe to load);
 * ``records/``: every evaluation drive (``arena.records`` Parquet parts, one per match, named
@@ -30,6 +32,7 @@ from league.ratings import INITIAL_RATING, elo_update
 
 DB_NAME = "league.sqlite"
 SCHEMA_VERSION = 1
+PROVENANCE_KEY = "provenance:phase"  # meta key of a phase's provenance record, then its index
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -160,6 +163,11 @@ class LeagueStore:
     def rating_history(self) -> list[tuple[int, str, float]]:
         return self.db.execute("SELECT phase, player, rating FROM rating_history ORDER BY phase, player").fetchall()
 
+    def phase_provenance(self) -> dict[int, dict]:
+        """Each committed phase's provenance record (phases committed before it was recorded have none)."""
+        rows = self.db.execute("SELECT key, value FROM meta WHERE key LIKE ?", (PROVENANCE_KEY + "%",)).fetchall()
+        return {int(key[len(PROVENANCE_KEY):]): json.loads(value) for key, value in rows}
+
     def matches(self) -> list[dict]:
         cur = self.db.execute("SELECT * FROM matches ORDER BY phase, ego, attacker")
         names = [d[0] for d in cur.description]
@@ -170,8 +178,10 @@ class LeagueStore:
 
     # -- the commit ----------------------------------------------------------------------------------------
     def commit_phase(self, *, phase: int, generation: int, role: str, snapshot: Player, agent_steps: int,
-                     train_s: float, evaluate_s: float, matches: list[dict], decay: float, elo_k: float) -> None:
-        """Add the snapshot, its matches, the payoff and rating updates and the phase row, atomically.
+                     train_s: float, evaluate_s: float, matches: list[dict], decay: float, elo_k: float,
+                     provenance: dict | None = None) -> None:
+        """Add the snapshot, its matches, the payoff and rating updates, the phase row and its
+        ``provenance`` record (JSON-able; see the module docstring), atomically.
 
         ``matches``: dicts with ego, attacker, drives, successes, collisions, near_misses, mean_dt.
         """
@@ -200,6 +210,8 @@ class LeagueStore:
                 self.db.execute("INSERT INTO rating_history VALUES (?, ?, ?)", (phase, name, rating))
             self.db.execute("INSERT INTO phases VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                             (phase, generation, role, snapshot.name, agent_steps, train_s, evaluate_s, time.time()))
+            if provenance is not None:
+                self._put_meta(f"{PROVENANCE_KEY}{phase}", json.dumps(provenance, sort_keys=True))
             self.db.execute("COMMIT")
         except BaseException:
             self.db.execute("ROLLBACK")

@@ -168,6 +168,48 @@ def test_a_two_generation_league_completes_consistently(tiny_run):
     store.close()
 
 
+def test_every_phase_and_its_snapshot_record_where_they_were_computed(tiny_run, capsys):
+    """Provenance: each committed phase and each snapshot's checkpoint name this host's CPU,
+    the instruction set torch ran on, the torch version and the commit, and count the Ray actor
+    restarts (none in-process); `league status` shows them."""
+    import torch
+
+    from egos.provenance import git_state
+
+    store = LeagueStore(tiny_run)
+    records, phases = store.phase_provenance(), store.phases()
+    store.close()
+    assert sorted(records) == [ph["phase"] for ph in phases] == [0, 1, 2, 3]
+    for phase in phases:
+        for record in (records[phase["phase"]], read_meta(tiny_run / "checkpoints" / phase["snapshot"])):
+            assert record["host"]["isa"] == torch.backends.cpu.get_cpu_capability()
+            assert record["host"]["cpus"] == os.cpu_count() and record["host"]["cpu"]
+            assert record["versions"]["torch"] == torch.__version__ and record["versions"]["python"]
+            assert record["git_revision"] == git_state()["git_revision"]
+            assert record["rollout_workers"] == 0 and record["actor_restarts"] == 0
+    league_main(["status", str(tiny_run)])
+    out = capsys.readouterr().out
+    assert "restarts" in out and f"computed on: {records[0]['host']['cpu']}" in out
+
+
+def test_a_run_resumed_after_a_change_of_host_says_what_changed(tiny_run, tmp_path, capsys):
+    """A resume where the last committed phase was computed on another instruction set (or
+    software) prints what differs: the phases to come need not match one sitting's."""
+    run = tmp_path / "moved"
+    shutil.copytree(tiny_run, run)
+    store = LeagueStore(run)
+    record = store.phase_provenance()[3]
+    record["host"]["isa"], record["versions"]["torch"] = "ELSEWHERE", "0.0"
+    store.db.execute("UPDATE meta SET value = ? WHERE key = 'provenance:phase3'", (json.dumps(record),))
+    store.close()
+    league_main(["train", "--resume", str(run)])
+    out = capsys.readouterr().out
+    assert "warning: phase 3 was computed elsewhere" in out
+    assert "host isa: ELSEWHERE -> " in out and "versions torch: 0.0 -> " in out
+    league_main(["train", "--resume", str(tiny_run)])  # the same host: nothing to say
+    assert "warning" not in capsys.readouterr().out
+
+
 def test_status_prints_players_ratings_and_payoff(tiny_run, capsys):
     league_main(["status", str(tiny_run)])
     out = capsys.readouterr().out

@@ -9,6 +9,7 @@ import time
 import pytest
 
 from arena.config import EnvConfig, config_from_dict
+from egos.checkpoint import read_meta
 from egos.learner import LearnerConfig, make_learner
 from league.config import LEAGUE_OBSERVATION, load_league_config
 from league.matches import Opponents, RoleView, play_match
@@ -95,9 +96,35 @@ def test_a_two_generation_league_on_ray_repeats_itself_bit_for_bit(pool, tmp_pat
     names = ["ego@g0", "attacker@g0", "ego@g1", "attacker@g1"]
     assert {p.name for p in store.players() if not p.fixed} == set(names)
     assert all(m["drives"] == 2 * TINY["eval_episodes"] for m in store.matches())
+    assert [(r["rollout_workers"], r["actor_restarts"]) for r in store.phase_provenance().values()] == [(2, 0)] * 4
     store.close()
     assert _weights(tmp_path / "run", names) == _weights(tmp_path / "again", names)
     drop = ("train_s", "evaluate_s")
     matches = [[{k: v for k, v in m.items() if k not in drop} for m in LeagueStore(tmp_path / r).matches()]
                for r in ("run", "again")]
     assert matches[0] == matches[1]
+
+def test_an_actor_killed_while_a_league_phase_trains_is_recorded_and_changes_the_weights(pool, tmp_path):
+    """A restart during training is one of the two ways a phase's weights can differ from a
+    fault-free run's (its fragment is redone with new episodes; the other is another host): the
+    phase's provenance and its checkpoint count it, and the weights do differ."""
+    config = load_league_config(None, {**TINY, "generations": 1, "ego_steps": 2048, "runtime": {"workers": 2}})
+    for name in ("warm", "clean"):  # the first on actors that may not have imported the learner yet
+        clean = League(tmp_path / name, config, pool=pool)
+        clean.run()
+        clean.close()
+    assert _weights(tmp_path / "warm", ["ego@g0"]) == _weights(tmp_path / "clean", ["ego@g0"])
+    store = LeagueStore(tmp_path / "clean")
+    train_s = store.phases()[0]["train_s"]  # phase 0's training on this host today, fault-free
+    store.close()
+    league = League(tmp_path / "faulty", config, pool=pool)
+    killer = _kill_later(pool.pids()[1], 0.5 * train_s)  # inside phase 0's rollouts, whatever the host's speed
+    league.run()
+    league.close()
+    killer.join()
+    store = LeagueStore(tmp_path / "faulty")
+    records = store.phase_provenance()
+    store.close()
+    assert [records[p]["actor_restarts"] for p in (0, 1)] == [1, 0], "the kill should have hit phase 0's training"
+    assert read_meta(tmp_path / "faulty" / "checkpoints" / "ego@g0")["actor_restarts"] == 1
+    assert _weights(tmp_path / "faulty", ["ego@g0"]) != _weights(tmp_path / "clean", ["ego@g0"])
