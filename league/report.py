@@ -9,6 +9,7 @@ Writes ``RUN_DIR/report/report.md`` and its figures (``payoff.png``,
 * each ego snapshot against each scripted attacker-side member (the adversary kinds at the
   league's ``scripted_sigma``), with the paired difference to ego@g0 on the shared seeds;
 * the payoff table and the attack success over generations as figures;
+* where each phase was computed (host, commit) and the Ray actor restarts during it;
 * when the run has been assessed (``league assess``), the assessment on the reporting split:
   every ego's and control's exploitability, scripted-kind collisions and honest traffic, paired.
 
@@ -52,9 +53,29 @@ def _paired(records, ego: str, base: str, attacker: str) -> str:
     return interval_text(d["difference"], d["low"], d["high"])
 
 
+def _provenance_lines(phases) -> list[str]:
+    """Where the phases were computed and the Ray actor restarts during them: the same config gives
+    other weights after a restart during training or on another host (``league.run``)."""
+    lines = ["## Where it was computed", ""]
+    known = phases[phases.host.notna()] if len(phases) else phases
+    if not len(known):
+        return lines + ["Not recorded: the store was written before phases recorded their provenance.", ""]
+    for (host, revision), group in known.groupby(["host", "git_revision"], sort=False):
+        lines.append(f"* phases {', '.join(str(p) for p in group.phase)}: {host}, commit {str(revision)[:12]}")
+    restarts = known[known.actor_restarts > 0]
+    lines.append("* Ray actor restarts: " + (", ".join(f"{r.actor_restarts} in phase {r.phase}"
+                                                       for r in restarts.itertuples()) or "none"))
+    if len(known) < len(phases):
+        lines.append(f"* {len(phases) - len(known)} phase(s) committed before provenance was recorded")
+    return lines + [""]
+
+
 def write_report(run_dir: str | Path) -> Path:
     """Write the report of the league run in ``run_dir``; returns ``report.md``'s path."""
     run = load_run(run_dir)
+    if run.records.empty:  # e.g. a results folder committed with its store and report, not its records
+        raise ValueError(f"{run_dir}: no drive records under records/; the report is made from them, so it "
+                         "is left as it is")
     out = Path(run_dir) / "report"
     save = figure_saver(out)
     records = run.records
@@ -94,6 +115,7 @@ def write_report(run_dir: str | Path) -> Path:
     plt.close(fig)
     lines += ["", "## Figures", "", "![payoff](payoff.png)", "",
               "![attack success by generation](attack_success_by_generation.png)", ""]
+    lines += _provenance_lines(run.phases)
     assessment = load_assessment(run_dir)
     lines += ["## Assessment on the reporting split (`league assess`)", ""]
     if assessment is None:

@@ -2,6 +2,7 @@
 
     run = load_run("runs/league-20261212-103555")
     run.players, run.matches, run.ratings, run.records      # pandas DataFrames
+    run.phases                                              # with each phase's host, git revision, actor restarts
     run.payoff()                                            # egos x attackers, attack success rate
     run.attack_success_by_generation()                      # each attacker against each ego generation
     replay = run.replay(ego="ego@g1", attacker="attacker@g0", seed=1000000)
@@ -20,6 +21,7 @@ import pandas as pd
 from arena.config import EnvConfig, config_from_dict
 from arena.records import read_records
 from egos.evaluate import run_drive_tests
+from egos.provenance import host_line
 from league import payoff as payoff_table
 from league.matches import match_env
 from league.store import LeagueStore
@@ -117,10 +119,15 @@ def load_run(run_dir: str | Path | None = None) -> LeagueResults:
         players = pd.DataFrame([dataclasses.asdict(p) for p in store.players()])
         players["rating"] = players.name.map(ratings)
         history = pd.DataFrame(store.rating_history(), columns=["phase", "player", "rating"])
+        phases = pd.DataFrame(store.phases())
+        recorded = store.phase_provenance()  # where each phase ran (None: not recorded, an older store)
+        for column, value in (("host", host_line), ("git_revision", lambda r: r.get("git_revision")),
+                              ("actor_restarts", lambda r: r.get("actor_restarts"))):
+            phases[column] = [value(recorded[p]) if p in recorded else None for p in phases.get("phase", [])]
         matches = pd.DataFrame(store.matches())
         if len(matches):
             matches["success_rate"] = matches.successes / matches.drives
-        results = LeagueResults(run_dir, store.config(), players, pd.DataFrame(store.phases()), matches, history,
+        results = LeagueResults(run_dir, store.config(), players, phases, matches, history,
                                 read_records(run_dir / "records") if any((run_dir / "records").glob("part-*"))
                                 else pd.DataFrame(), store.payoff())
     finally:

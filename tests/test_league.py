@@ -190,6 +190,12 @@ def test_every_phase_and_its_snapshot_record_where_they_were_computed(tiny_run, 
     league_main(["status", str(tiny_run)])
     out = capsys.readouterr().out
     assert "restarts" in out and f"computed on: {records[0]['host']['cpu']}" in out
+    from league.report import write_report
+    from league.results import load_run
+
+    assert load_run(tiny_run).phases.actor_restarts.tolist() == [0, 0, 0, 0]
+    report = write_report(tiny_run).read_text()
+    assert f"* phases 0, 1, 2, 3: {records[0]['host']['cpu']}" in report and "Ray actor restarts: none" in report
 
 
 def test_a_run_resumed_after_a_change_of_host_says_what_changed(tiny_run, tmp_path, capsys):
@@ -286,6 +292,19 @@ def test_pit_scripted_players_prints_rates_and_appends_records(tmp_path, capsys)
     records = read_records(results)
     assert len(records) == 12 and set(records.attacker) == {"scripted:active_evident", "scripted:none"}
     assert not records[records.attacker == "scripted:none"].attack_success.any()
+
+
+def test_a_report_without_drive_records_is_refused_and_the_old_report_kept(tiny_run, tmp_path, capsys):
+    """A results folder keeps its store and report but not its records: rebuilding the report
+    there would say "not played" everywhere, so it is one clear error and report.md stays."""
+    run = tmp_path / "committed"
+    (run / "report").mkdir(parents=True)
+    shutil.copy(tiny_run / "league.sqlite", run / "league.sqlite")
+    (run / "report" / "report.md").write_text("as written")
+    with pytest.raises(SystemExit):
+        league_main(["report", str(run)])
+    assert "no drive records under records/" in capsys.readouterr().err
+    assert (run / "report" / "report.md").read_text() == "as written"
 
 
 def test_pit_bad_input_is_one_clear_error(tiny_run, capsys):
