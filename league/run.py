@@ -150,8 +150,12 @@ class League:
             if done - 1 in recorded:
                 changed = differences(recorded[done - 1], provenance())
                 if changed:
+                    isa = recorded[done - 1].get("host", {}).get("isa")
+                    # torch's dispatch changed P33's attacker phase (results/league_l47): it can be pinned
+                    hint = (f" (ATEN_CPU_CAPABILITY={isa.lower()} makes torch dispatch as it did there, on a CPU that "
+                            "has that instruction set)" if isa and any(c.startswith("host isa") for c in changed) else "")
                     print(f"warning: phase {done - 1} was computed elsewhere, so the phases to come need not be "
-                          f"what one sitting would have given: " + "; ".join(changed))
+                          f"what one sitting would have given: " + "; ".join(changed) + hint)
         for phase in range(done, len(plan)):
             generation, role = plan[phase]
             self.run_phase(phase, generation, role)

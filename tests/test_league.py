@@ -205,13 +205,15 @@ def test_a_run_resumed_after_a_change_of_host_says_what_changed(tiny_run, tmp_pa
     shutil.copytree(tiny_run, run)
     store = LeagueStore(run)
     record = store.phase_provenance()[3]
-    record["host"]["isa"], record["versions"]["torch"] = "ELSEWHERE", "0.0"
+    other = "AVX2" if record["host"]["isa"] != "AVX2" else "DEFAULT"
+    record["host"]["isa"], record["versions"]["torch"] = other, "0.0"
     store.db.execute("UPDATE meta SET value = ? WHERE key = 'provenance:phase3'", (json.dumps(record),))
     store.close()
     league_main(["train", "--resume", str(run)])
     out = capsys.readouterr().out
     assert "warning: phase 3 was computed elsewhere" in out
-    assert "host isa: ELSEWHERE -> " in out and "versions torch: 0.0 -> " in out
+    assert f"host isa: {other} -> " in out and "versions torch: 0.0 -> " in out
+    assert f"ATEN_CPU_CAPABILITY={other.lower()}" in out
     league_main(["train", "--resume", str(tiny_run)])  # the same host: nothing to say
     assert "warning" not in capsys.readouterr().out
 
