@@ -11,16 +11,23 @@ so a restart is simulated by raising that count, nothing else. Three placements:
 * ``--worker W --rollout K``: a restart of actor W during phase 1's rollout K (its fragment
   redone with new episodes, as a real restart does).
 
-Run from the 2d9ed0b worktree:
-    cd /work/l43 && PYTHONPATH=/work/l43 /work/main/.venv/bin/python \
-        /work/main/results/league_l47/replay_restart.py --worker 0 --before-phase 1 --out /tmp/replay/w0
+Run from a worktree of 2d9ed0b (``git worktree add ../l43 2d9ed0b``), with this project's venv:
+    cd ../l43 && PYTHONPATH=. ../main/.venv/bin/python \
+        ../main/results/league_l47/replay_restart.py --worker 0 --before-phase 1 --out /tmp/replay/w0
 and compare ``checkpoints/attacker@g0/meta.json``'s ``weights_sha256`` with the original's
 (``54353d12...``) and today's fault-free remake's (``dce65760...``).
+
+Phase 0 is the same in every placement: ``--make-base DIR`` commits it once, and ``--from-base
+DIR`` starts each placement from a copy of it (phase 1 only, its evaluation skipped: only the
+weights are compared). ``--search K0 K1 --log FILE`` tries rollouts K0..K1-1 for each actor in
+turn from a base, one line per placement appended to FILE, a placement already there skipped.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -28,23 +35,54 @@ import league.rollouts as rollouts
 import league.run as league_run
 from league.__main__ import main as league_main
 
-CONFIG = Path("/work/main/results/league_l38/p33.json")
+CONFIG = Path(__file__).resolve().parents[1] / "league_l38" / "p33.json"
+
+
+def _search(args) -> None:
+    """One process per placement (a fresh Ray each time, as in the original), resumable via the log."""
+    log = Path(args.log)
+    done = {(r["worker"], r["rollout"]) for r in map(json.loads, log.read_text().splitlines())} if log.exists() else set()
+    for k in range(*args.search):
+        for w in (0, 1):
+            if (w, k) in done:
+                continue
+            out = Path(args.out) / f"w{w}_k{k}"
+            subprocess.run([sys.executable, __file__, "--worker", str(w), "--rollout", str(k), "--from-base",
+                            args.from_base, "--out", str(out)], check=True, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+            meta = json.loads((out / "run" / "checkpoints" / "attacker@g0" / "meta.json").read_text())
+            with log.open("a") as handle:
+                handle.write(json.dumps({"worker": w, "rollout": k, "attacker_sha256": meta["weights_sha256"]}) + "\n")
+            shutil.rmtree(out)
+            if meta["weights_sha256"].startswith("54353d12"):
+                print(f"match: actor {w} restarted in phase 1's rollout {k}")
+                return
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--worker", type=int, nargs="+", required=True)
-    where = parser.add_mutually_exclusive_group(required=True)
+    parser.add_argument("--worker", type=int, nargs="+")
+    where = parser.add_mutually_exclusive_group()
     where.add_argument("--before-phase", type=int)
     where.add_argument("--rollout", type=int, help="phase 1's rollout index, from 0")
+    where.add_argument("--make-base", action="store_true", help="commit phase 0 alone into --out/run")
+    where.add_argument("--search", type=int, nargs=2, metavar=("K0", "K1"))
+    parser.add_argument("--from-base", help="a --make-base output folder: only phase 1 is trained")
+    parser.add_argument("--log")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
+    if args.search:
+        return _search(args)
     config = {**json.loads(CONFIG.read_text()), "generations": 1}
     Path(args.out).mkdir(parents=True, exist_ok=True)
     config_path = Path(args.out) / "config.json"
     config_path.write_text(json.dumps(config))
+    if args.make_base:
+        league_run.phase_plan = lambda generations: [(0, "ego")]
+        sys.exit(league_main(["train", "--config", str(config_path), "--seed", "0", "--out", args.out]))
 
     run_phase = league_run.League.run_phase
+    evaluate = league_run.League.evaluate
     state = {"phase": None, "rollouts": 0}
 
     def patched_run_phase(self, phase, generation, role):
@@ -53,6 +91,9 @@ def main() -> None:
             for w in args.worker:
                 self.pool.restarts[w] += 1
         return run_phase(self, phase, generation, role)
+
+    def patched_evaluate(self, snap, phase):
+        return [] if args.from_base and phase == 1 else evaluate(self, snap, phase)
 
     pool_run = rollouts.WorkerPool.run
 
@@ -66,7 +107,12 @@ def main() -> None:
         return pool_run(self, units, on_done)
 
     league_run.League.run_phase = patched_run_phase
+    league_run.League.evaluate = patched_evaluate
     rollouts.WorkerPool.run = patched_pool_run
+    if args.from_base:
+        base = next(Path(args.from_base).glob("league-*"))
+        shutil.copytree(base, Path(args.out) / "run")
+        sys.exit(league_main(["train", "--resume", str(Path(args.out) / "run")]))
     sys.exit(league_main(["train", "--config", str(config_path), "--seed", "0", "--out", args.out]))
 
 
