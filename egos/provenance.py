@@ -101,3 +101,16 @@ def differences(old: dict, new: dict) -> list[str]:
     if old.get("git_revision") != new.get("git_revision"):
         out.append(f"git revision: {old.get('git_revision', 'unrecorded')} -> {new.get('git_revision')}")
     return out
+
+
+def changes_since(old: dict) -> str:
+    """What differs between ``old`` and this process's record, on one line ("" when nothing does);
+    where the instruction set differs, how to make torch dispatch as it did there (its dispatch
+    changed P33's attacker phase, ``results/league_l47``)."""
+    changed = differences(old, provenance())
+    if not changed:
+        return ""
+    isa = old.get("host", {}).get("isa")
+    hint = (f" (ATEN_CPU_CAPABILITY={isa.lower()} makes torch dispatch as it did there, on a CPU that has that "
+            "instruction set)" if isa and any(c.startswith("host isa") for c in changed) else "")
+    return "; ".join(changed) + hint

@@ -49,7 +49,7 @@ from arena.splits import split_seeds
 from egos.checkpoint import save_checkpoint
 from egos.learner import make_learner
 from egos.policies import make_policy
-from egos.provenance import differences, provenance
+from egos.provenance import changes_since, provenance
 from egos.threads import torch_threads
 from league import payoff as payoff_table
 from league.config import LeagueConfig
@@ -71,6 +71,13 @@ def phase_seed(seed: int, phase: int) -> int:
 def actor_restarts(pool) -> int:
     """Ray actor restarts ``pool`` has seen so far (0 without a pool)."""
     return 0 if pool is None else sum(pool.restarts)
+
+
+def pool_record(pool, restarts_before: int) -> dict:
+    """``rollout_workers`` and the ``actor_restarts`` since ``actor_restarts(pool)`` was
+    ``restarts_before``: what a phase's and a checkpoint's provenance say of the Ray pool."""
+    return {"rollout_workers": 0 if pool is None else len(pool),
+            "actor_restarts": actor_restarts(pool) - restarts_before}
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -146,16 +153,11 @@ class League:
         done = self.store.committed_phases()
         if done:
             print(f"resuming {self.run_dir}: {done} of {len(plan)} phases committed")
-            recorded = self.store.phase_provenance()
-            if done - 1 in recorded:
-                changed = differences(recorded[done - 1], provenance())
-                if changed:
-                    isa = recorded[done - 1].get("host", {}).get("isa")
-                    # torch's dispatch changed P33's attacker phase (results/league_l47): it can be pinned
-                    hint = (f" (ATEN_CPU_CAPABILITY={isa.lower()} makes torch dispatch as it did there, on a CPU that "
-                            "has that instruction set)" if isa and any(c.startswith("host isa") for c in changed) else "")
-                    print(f"warning: phase {done - 1} was computed elsewhere, so the phases to come need not be "
-                          f"what one sitting would have given: " + "; ".join(changed) + hint)
+            last = self.store.phase_provenance().get(done - 1)
+            changed = changes_since(last) if last is not None else ""
+            if changed:
+                print(f"warning: phase {done - 1} was computed elsewhere, so the phases to come need not be "
+                      f"what one sitting would have given: {changed}")
         for phase in range(done, len(plan)):
             generation, role = plan[phase]
             self.run_phase(phase, generation, role)
@@ -172,14 +174,12 @@ class League:
         start = time.time()
         matches = self.evaluate(snap, phase)
         evaluate_s = time.time() - start
-        restarts = actor_restarts(self.pool) - restarts
-        record = {**provenance(), "rollout_workers": 0 if self.pool is None else len(self.pool),
-                  "actor_restarts": restarts}
+        record = {**provenance(), **pool_record(self.pool, restarts)}
         self.store.commit_phase(phase=phase, generation=generation, role=role, snapshot=snap, agent_steps=steps,
                                 train_s=train_s, evaluate_s=evaluate_s, matches=matches, decay=c.payoff_decay,
                                 elo_k=c.elo_k, provenance=record)
         line = ", ".join(f"{m['ego']} vs {m['attacker']}: {m['successes']}/{m['drives']}" for m in matches)
-        faults = f"; {restarts} Ray actor restart(s), recorded" if restarts else ""
+        faults = f"; {record['actor_restarts']} Ray actor restart(s), recorded" if record["actor_restarts"] else ""
         print(f"phase {phase} committed: {snap.name} ({train_s:.0f} s training, {evaluate_s:.0f} s evaluation"
               f"{faults}); attack successes {line}")
 
@@ -254,6 +254,4 @@ def train_role(role: str, learner, opponents: Opponents, steps: int, *, seed: in
     # fault-free run gives, so the checkpoint says so
     return save_checkpoint(model.policy, checkpoint, algorithm="ppo", observation_layout=layout, config=config,
                            extra={"role": role, "name": name, "agent_steps": int(model.num_timesteps),
-                                  "opponents": dataclasses.asdict(opponents),
-                                  "rollout_workers": 0 if pool is None else len(pool),
-                                  "actor_restarts": actor_restarts(pool) - restarts})
+                                  "opponents": dataclasses.asdict(opponents), **pool_record(pool, restarts)})

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from league import payoff as payoff_table
 from egos.provenance import host_line
+from league import payoff as payoff_table
 from league.run import phase_plan
 from league.store import LeagueStore
 

@@ -6,6 +6,8 @@ import importlib.util
 from pathlib import Path
 from types import ModuleType
 
+from arena.records import read_records
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -16,3 +18,15 @@ def load_script(path: str | Path) -> ModuleType:
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def committed_fresh_table(script: str):
+    """(module, its ``table()`` text, its committed records, L45's fresh test seeds) of a script that
+    drives L45's fresh episodes (``results/league_l46``, ``results/league_l47``), after checking that
+    the text is the ``table.md`` committed beside the script."""
+    module = load_script(script)
+    text = module.table()
+    assert text == (ROOT / script).with_name("table.md").read_text()
+    fresh = module.l45
+    seeds = set(range(fresh.FRESH_OFFSET, fresh.FRESH_OFFSET + fresh.FRESH_EPISODES))
+    return module, text, read_records(module.RECORDS), seeds

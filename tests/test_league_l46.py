@@ -3,18 +3,13 @@ the committed records give, every new control drove L45's episodes of its cell, 
 the table reports is the six controls' own."""
 from __future__ import annotations
 
-from arena.records import read_records
-from tests.scripts import ROOT, load_script
+from tests.scripts import committed_fresh_table
 
 SCRIPT = "results/league_l46/spread.py"
 
 
 def test_the_committed_table_is_what_the_committed_records_give():
-    module = load_script(SCRIPT)
-    text = module.table()
-    assert text == (ROOT / "results" / "league_l46" / "table.md").read_text()
-    records = read_records(module.RECORDS)
-    seeds = set(range(module.l45.FRESH_OFFSET, module.l45.FRESH_OFFSET + module.l45.FRESH_EPISODES))
+    module, text, records, seeds = committed_fresh_table(SCRIPT)
     controls = module.new_controls()
     assert set(records.policy) == set(controls) and len(controls) == 16  # 2 recipes x 2 controls x 4 seeds
     for name, drives in records.groupby("policy"):

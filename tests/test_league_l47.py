@@ -3,8 +3,7 @@ committed records give, every new league ego drove L45's episodes of both cells,
 recipe means and pairings are its own per-seed counts'."""
 from __future__ import annotations
 
-from arena.records import read_records
-from tests.scripts import ROOT, load_script
+from tests.scripts import committed_fresh_table, load_script
 
 SCRIPT = "results/league_l47/recipes.py"
 
@@ -16,11 +15,7 @@ def per_seed_counts(text: str) -> list[list[int]]:
 
 
 def test_the_committed_table_is_what_the_committed_records_give():
-    module = load_script(SCRIPT)
-    text = module.table()
-    assert text == (ROOT / "results" / "league_l47" / "table.md").read_text()
-    records = read_records(module.RECORDS)
-    seeds = set(range(module.l45.FRESH_OFFSET, module.l45.FRESH_OFFSET + module.l45.FRESH_EPISODES))
+    module, text, records, seeds = committed_fresh_table(SCRIPT)
     assert set(records.policy) == {module.league_record_name(seed) for seed in module.NEW_SEEDS} | {module.REMAKE}
     for (name, attacker), drives in records.groupby(["policy", "attacker"]):
         assert set(drives.seed) == seeds and len(drives) == 2 * len(seeds), (name, attacker)

@@ -104,6 +104,7 @@ def test_a_two_generation_league_on_ray_repeats_itself_bit_for_bit(pool, tmp_pat
                for r in ("run", "again")]
     assert matches[0] == matches[1]
 
+
 def test_an_actor_killed_while_a_league_phase_trains_is_recorded_and_changes_the_weights(pool, tmp_path):
     """A restart during training is one of the two ways a phase's weights can differ from a
     fault-free run's (its fragment is redone with new episodes; the other is another host): the
