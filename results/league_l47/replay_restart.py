@@ -15,19 +15,19 @@ Run from a worktree of 2d9ed0b (``git worktree add ../l43 2d9ed0b``), with this 
     cd ../l43 && PYTHONPATH=. ../main/.venv/bin/python \
         ../main/results/league_l47/replay_restart.py --worker 0 --before-phase 1 --out /tmp/replay/w0
 and compare ``checkpoints/attacker@g0/meta.json``'s ``weights_sha256`` with the original's
-(``54353d12...``) and today's fault-free remake's (``dce65760...``).
+(``54353d12...``) and stop 56's fault-free remake's (``dce65760...``, which turned out to be the
+AVX2-dispatch result: README.md).
 
 Phase 0 is the same in every placement: ``--make-base DIR`` commits it once, and ``--from-base
 DIR`` starts each placement from a copy of it (phase 1 only, its evaluation skipped: only the
-weights are compared). ``--search K0 K1 --log FILE`` tries rollouts K0..K1-1 for each actor in
-turn from a base, one line per placement appended to FILE, a placement already there skipped.
+weights are compared). Ran: the three placements before phase 1 (README.md); stopped there once
+the cause was found.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -38,27 +38,6 @@ from league.__main__ import main as league_main
 CONFIG = Path(__file__).resolve().parents[1] / "league_l38" / "p33.json"
 
 
-def _search(args) -> None:
-    """One process per placement (a fresh Ray each time, as in the original), resumable via the log."""
-    log = Path(args.log)
-    done = {(r["worker"], r["rollout"]) for r in map(json.loads, log.read_text().splitlines())} if log.exists() else set()
-    for k in range(*args.search):
-        for w in (0, 1):
-            if (w, k) in done:
-                continue
-            out = Path(args.out) / f"w{w}_k{k}"
-            subprocess.run([sys.executable, __file__, "--worker", str(w), "--rollout", str(k), "--from-base",
-                            args.from_base, "--out", str(out)], check=True, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
-            meta = json.loads((out / "run" / "checkpoints" / "attacker@g0" / "meta.json").read_text())
-            with log.open("a") as handle:
-                handle.write(json.dumps({"worker": w, "rollout": k, "attacker_sha256": meta["weights_sha256"]}) + "\n")
-            shutil.rmtree(out)
-            if meta["weights_sha256"].startswith("54353d12"):
-                print(f"match: actor {w} restarted in phase 1's rollout {k}")
-                return
-
-
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--worker", type=int, nargs="+")
@@ -66,13 +45,9 @@ def main() -> None:
     where.add_argument("--before-phase", type=int)
     where.add_argument("--rollout", type=int, help="phase 1's rollout index, from 0")
     where.add_argument("--make-base", action="store_true", help="commit phase 0 alone into --out/run")
-    where.add_argument("--search", type=int, nargs=2, metavar=("K0", "K1"))
     parser.add_argument("--from-base", help="a --make-base output folder: only phase 1 is trained")
-    parser.add_argument("--log")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
-    if args.search:
-        return _search(args)
     config = {**json.loads(CONFIG.read_text()), "generations": 1}
     Path(args.out).mkdir(parents=True, exist_ok=True)
     config_path = Path(args.out) / "config.json"
