@@ -449,3 +449,39 @@ def load_config_file(cls: type, path: str | Path | None, overrides: Mapping[str,
 def config_to_dict(config: Any) -> dict:
     """Plain, JSON-ready data of a config (tuples become lists)."""
     return dataclasses.asdict(config)
+
+
+def _by_field(data: Mapping[str, Any], default: Any, default_json: dict, prefix: str = "") -> dict:
+    """``data`` (a config as written to JSON) as {dotted field path: value}, following the fields
+    of the dataclass instance ``default`` (``default_json``: it, as written to JSON): a nested
+    config is followed into, any other value (a mapping such as an adversary mix included) is one
+    value; a field that ``data`` lacks takes its default, and a key of ``data`` that is no field
+    of the code's is kept, under its own path, so that it counts as a difference."""
+    out = {}
+    names = [f.name for f in dataclasses.fields(default)]
+    for name in names:
+        nested = getattr(default, name)
+        if dataclasses.is_dataclass(nested) and isinstance(data.get(name, {}), dict):
+            out.update(_by_field(data.get(name, {}), nested, default_json[name], f"{prefix}{name}."))
+        else:
+            out[prefix + name] = data.get(name, default_json[name])
+    out.update({prefix + name: data[name] for name in data.keys() - set(names)})
+    return out
+
+
+def config_drift(stored: Mapping[str, Any], wanted: Any, default: Any = None,
+                 resources: tuple[str, ...] = ()) -> list[tuple[str, Any, Any]]:
+    """(dotted field, its value in ``stored``, its value in ``wanted``) for every field, sorted, in
+    which the config ``stored`` (as read from a run's ``config.json``) differs from the config
+    object ``wanted``, outside the ``resources`` prefixes (fields that say how fast, not what).
+    ``default``: ``wanted``'s class at its defaults (``type(wanted)()`` unless given), whose values
+    stand for the fields ``stored`` lacks (added to the code since it was written); a key of
+    ``stored`` that the code no longer has counts as a difference. Resuming runs use it to refuse a
+    folder made by another recipe."""
+    default = type(wanted)() if default is None else default
+    default_json = json.loads(json.dumps(config_to_dict(default)))
+    # both sides through JSON, as config.json was written, so that tuples and lists compare equal
+    before = _by_field(json.loads(json.dumps(stored)), default, default_json)
+    now = _by_field(json.loads(json.dumps(config_to_dict(wanted))), default, default_json)
+    return [(key, before.get(key), now.get(key)) for key in sorted(before.keys() | now.keys())
+            if before.get(key) != now.get(key) and not key.startswith(resources)]

@@ -22,7 +22,9 @@ not driven again, and a cell cut off by a kill is driven again from the start: i
 one part named after the cell, written when the cell is complete, so a second drive replaces
 rather than duplicates them. A folder resumes only the recipe that started it: a config that
 differs from its ``config.json`` (other than in how many processes and threads it uses) is
-refused, naming the fields. ``policies.json`` says which training seed, kind and sigma_train
+refused, naming the fields, and so is a warm start, refit or pi already in the folder whose own
+``config.json`` is not what this config makes it with (pieces copied in from another sweep
+included). ``policies.json`` says which training seed, kind and sigma_train
 each recorded policy name stands for (``egos.fig2`` reads it). At the end the per-policy
 sigma_train x sigma_test tables are written (``tables.md``, heatmaps).
 """
@@ -35,7 +37,7 @@ import os
 import time
 from pathlib import Path
 
-from arena.config import ConfigError, EnvConfig, _require, config_from_dict, config_to_dict
+from arena.config import ConfigError, EnvConfig, _require, config_drift, config_from_dict, config_to_dict
 from arena.records import read_records
 from arena.registry import require_visible_attacks
 from arena.splits import EVALUATION_SPLITS, split_seeds
@@ -268,65 +270,62 @@ RESOURCE_FIELDS = ("eval_workers", "train.runtime.")
 """Config fields that change how fast a sweep runs, not what it makes: a resumed sweep may change them."""
 
 
-def _by_field(data: dict, default, default_json: dict, prefix: str = "") -> dict:
-    """``data`` (a config as written to JSON) as {dotted field path: value}, following the fields
-    of the dataclass instance ``default`` (``default_json``: it, as written to JSON): a nested
-    config is followed into, any other value (a mapping such as an adversary mix included) is one
-    value; a field that ``data`` lacks takes its default, and a key of ``data`` that is no field
-    of the code's is kept, under its own path, so that it counts as a difference."""
-    out = {}
-    names = [f.name for f in dataclasses.fields(default)]
-    for name in names:
-        nested = getattr(default, name)
-        if dataclasses.is_dataclass(nested) and isinstance(data.get(name, {}), dict):
-            out.update(_by_field(data.get(name, {}), nested, default_json[name], f"{prefix}{name}."))
-        else:
-            out[prefix + name] = data.get(name, default_json[name])
-    out.update({prefix + name: data[name] for name in data.keys() - set(names)})
-    return out
-
-
-def _drift(stored: dict, wanted, default, resources: tuple[str, ...]) -> list[str]:
-    """The fields in which config ``stored`` (read from a run's ``config.json``) differs from the
-    config object ``wanted``, outside the ``resources`` prefixes; ``default``: the same class at
-    its defaults, for the fields ``stored`` lacks (see :func:`_by_field`)."""
-    default_json = json.loads(json.dumps(config_to_dict(default)))
-    # both sides through JSON, as config.json was written, so that tuples and lists compare equal
-    stored = _by_field(json.loads(json.dumps(stored)), default, default_json)
-    wanted = _by_field(json.loads(json.dumps(config_to_dict(wanted))), default, default_json)
-    return sorted(key for key in stored.keys() | wanted.keys()
-                  if stored.get(key) != wanted.get(key) and not key.startswith(resources))
+def _made_pieces(sweep: SweepConfig):
+    """Every piece a sweep makes, in order, as (its folder, the config it is made with): per seed the
+    warm start, then per pi its refit (with ``refit_teacher``) and the pi, whose ``learner.init``
+    is its start's place in the sweep folder (``s3-warm-start/checkpoint``)."""
+    for seed in sweep.seeds:
+        init = None
+        if sweep.warm_start:
+            init = f"s{seed}-warm-start/checkpoint"
+            yield f"s{seed}-warm-start", sweep.warm_start_config(seed)
+        for pi in policy_plan(sweep, seed):
+            start = init
+            if sweep.refit_teacher:
+                start = f"{pi.folder}-refit/checkpoint"
+                yield f"{pi.folder}-refit", refit_config(sweep, pi)
+            yield pi.folder, policy_config(sweep, pi, start)
 
 
 def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
     """A sweep folder resumes only the recipe that started it: otherwise its records would mix two
     recipes under one name. Refuses (a ConfigError naming the fields, before anything is written)
     when the folder's ``config.json`` differs from ``sweep`` outside ``RESOURCE_FIELDS``, or when a
-    warm start or refit already made in it was made from another warm-start config than the one
-    ``sweep.warm_start`` names now (the file may have been edited since: its path alone says
-    nothing), outside its ``runtime`` fields. A field that a stored config lacks (added to the
-    code since) counts as its default."""
+    piece already made in it (a warm start, a refit, a trained pi) was made from another config
+    than the one this sweep makes it with now, outside its ``runtime`` fields.
+
+    The pieces are checked by their own ``config.json`` whether or not the folder has one of its
+    own, so trained pieces copied in from another sweep (to drive them on fresh seeds,
+    ``eval_offset``) are reused only if they are this recipe's. A pi that starts from one of the
+    sweep's pieces is compared by that start's place in its sweep folder (its last two path parts),
+    not by the folder a copy came from; the start itself is checked as a piece. The warm-start file
+    may have been edited since a warm start was made: its path alone says nothing. A field that a
+    stored config lacks (added to the code since) counts as its default."""
     stored_file = sweep_dir / "config.json"
-    if not stored_file.is_file():
-        return
-    drift = _drift(json.loads(stored_file.read_text()), sweep, SweepConfig(name=sweep.name), RESOURCE_FIELDS)
-    _require(not drift, ", ".join(drift),
-             f"differs from the config that started {sweep_dir} ({stored_file}); a resumed sweep keeps its "
-             "recipe, so give this one another name or another --out")
-    if not sweep.warm_start:
-        return
-    for seed in sweep.seeds:
-        made = {f"s{seed}-warm-start": sweep.warm_start_config(seed)}
-        if sweep.refit_teacher:
-            made.update({f"{pi.folder}-refit": refit_config(sweep, pi) for pi in policy_plan(sweep, seed)})
-        for folder, config in made.items():
-            written = sweep_dir / folder / "config.json"
-            if not (sweep_dir / folder / "summary.json").is_file():  # not finished: it is made again anyway
+    if stored_file.is_file():
+        drift = [field for field, *_ in config_drift(json.loads(stored_file.read_text()), sweep,
+                                                    SweepConfig(name=sweep.name), RESOURCE_FIELDS)]
+        _require(not drift, ", ".join(drift),
+                 f"differs from the config that started {sweep_dir} ({stored_file}); a resumed sweep keeps its "
+                 "recipe, so give this one another name or another --out")
+    for folder, config in _made_pieces(sweep):
+        written = sweep_dir / folder / "config.json"
+        if isinstance(config, TrainConfig):
+            if final_checkpoint(sweep_dir / folder, config.budget) is None:  # not finished: it is trained again anyway
                 continue
-            drift = _drift(json.loads(written.read_text()), config, type(config)(), ("runtime.",))
-            _require(not drift, f"warm_start ({sweep.warm_start}): {', '.join(drift)}",
-                     f"differs from the config that made {sweep_dir / folder} ({written}); a resumed sweep keeps "
-                     "its warm starts, so give this one another name or another --out")
+            stored = json.loads(written.read_text())
+            if sweep.warm_start and stored.get("learner", {}).get("init"):
+                stored["learner"]["init"] = str(Path(*Path(stored["learner"]["init"]).parts[-2:]))
+            what, made = "", "trained"
+        else:
+            if not (sweep_dir / folder / "summary.json").is_file():  # summary: written last; else made again anyway
+                continue
+            stored = json.loads(written.read_text())
+            what, made = f"warm_start ({sweep.warm_start}): ", "made"
+        drift = [field for field, *_ in config_drift(stored, config, resources=("runtime.",))]
+        _require(not drift, f"{what}{', '.join(drift)}",
+                 f"differs from the config that {made} {sweep_dir / folder} ({written}); a resumed sweep keeps "
+                 f"what it has {made}, so give this one another name or another --out")
 
 
 def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:

@@ -98,6 +98,24 @@ def test_config_round_trips_through_plain_data():
     assert config_from_dict(EnvConfig, arena.config_to_dict(config)) == config
 
 
+def test_config_drift_names_each_changed_field_by_its_path_and_fills_missing_ones_with_defaults():
+    """What a resumed run compares its folder's config.json with: nested fields by dotted path, with
+    both values; a field the stored config lacks (added to the code since) at its default; a key the
+    code no longer has is a difference; fields under a resource prefix may differ."""
+    from arena.config import config_drift
+
+    config = arena.make_config(sigma=0.3, channel={"loss_prob": 0.1})
+    stored = arena.config_to_dict(config)
+    assert config_drift(stored, config) == []
+    del stored["channel"]["latency_s"], stored["warmup_s"]  # written before these fields existed
+    assert config_drift(stored, config) == []
+    stored["channel"]["loss_prob"], stored["removed_since"] = 0.2, 1
+    assert config_drift(stored, config) == [("channel.loss_prob", 0.2, 0.1), ("removed_since", 1, None)]
+    assert config_drift(stored, config, resources=("channel.", "removed")) == []
+    assert config_drift({**arena.config_to_dict(config), "adversaries": {"mix": {"active_evident": 1.0}}},
+                        config) == [("adversaries.mix", {"active_evident": 1.0}, config.adversaries.mix)]  # one value
+
+
 def test_dotted_overrides_never_write_into_a_section_the_caller_passed():
     """``load_config_file`` with a section and a dotted key into it: the config has both, and the
     caller's own dict is left as it was (it is often a module constant shared by many calls)."""

@@ -191,6 +191,46 @@ def test_a_trained_sweep_copied_under_another_name_is_driven_on_fresh_seeds_with
         dataclasses.replace(tiny_sweep(), eval_offset=99_999)
 
 
+def test_pieces_copied_in_from_another_recipe_are_refused_before_anything_is_driven(tmp_path):
+    """A folder without a config.json of its own (trained pieces copied in, as for fresh seeds) still
+    reuses only pieces made by this recipe: each warm start and pi is checked by its own config.json
+    (runtime fields may differ), a pi's start by its place in the sweep, not the folder it came from."""
+    import dataclasses
+    import shutil
+
+    sweep = seeded_sweep(tmp_path, seeds=[3], train_kinds=["active_evident"])
+    first = run_sweep(sweep, tmp_path / "first", log=lambda m: None)
+
+    def copied(name, **fields):
+        fresh = dataclasses.replace(sweep, name=name, eval_offset=500, **fields)
+        for piece in first.glob("s3-*"):
+            shutil.copytree(piece, tmp_path / f"sweep-{name}" / piece.name)
+        return fresh
+
+    slower = copied("slower", train=dataclasses.replace(sweep.train, learner=dataclasses.replace(
+        sweep.train.learner, ppo=dataclasses.replace(sweep.train.learner.ppo, learning_rate=1e-5))))
+    with pytest.raises(ConfigError, match=r"^learner.ppo.learning_rate: differs from the config that trained "
+                                          r".*sweep-slower/s3-pi-sigma0 "):
+        run_sweep(slower, tmp_path, log=lambda m: None)
+    assert not (tmp_path / "sweep-slower" / "records").exists() and not (tmp_path / "sweep-slower" / "config.json").exists()
+
+    warm = tmp_path / "warm.json"
+    recipe = json.loads(warm.read_text())
+    warm.write_text(json.dumps({**recipe, "epochs": 2}))
+    other_clone = copied("other_clone")
+    with pytest.raises(ConfigError, match=r"warm_start \(.*warm.json\): epochs: differs from the config that made "
+                                          r".*sweep-other_clone/s3-warm-start"):
+        run_sweep(other_clone, tmp_path, log=lambda m: None)
+    warm.write_text(json.dumps(recipe))
+
+    messages = []
+    faster = copied("same", train=dataclasses.replace(sweep.train, runtime=dataclasses.replace(
+        sweep.train.runtime, update_threads=2)))
+    run_sweep(faster, tmp_path, log=messages.append)  # the same recipe, run faster: every piece reused
+    assert sum("skipped" in m for m in messages) == 3 and not any(m.startswith("training") for m in messages)
+    assert sorted(read_records(tmp_path / "sweep-same" / "records")["seed"].unique()) == [500]
+
+
 def test_cells_driven_by_two_processes_give_the_records_of_one(tmp_path):
     import dataclasses
 
