@@ -28,7 +28,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 import arena
-from arena.config import ConfigError, EnvConfig, _require, config_to_dict, load_config_file
+from arena.config import ConfigError, EnvConfig, _require, config_drift, config_to_dict, load_config_file
 from egos.checkpoint import save_checkpoint
 from egos.learner import ALGORITHMS, LearnerConfig, RuntimeConfig, make_learner, refuse_unsupported
 from egos.policies import make_policy
@@ -100,9 +100,17 @@ def make_teacher(spec: str, env):
 
 def start_run(kind: str, config, out: str | Path, run_dir: str | Path | None) -> tuple[Path, dict]:
     """The run folder (``run_dir``, or a new ``OUT/<kind>-<time>-seed<n>``) with the resolved
-    config written into it as ``config.json``; returns the folder and that config."""
+    config written into it as ``config.json``; returns the folder and that config. A folder that
+    already holds another config's run (its ``config.json`` differs outside ``runtime``) is refused,
+    a ConfigError naming the fields, before anything is written; the same config runs again there
+    (a killed run is made again from its start)."""
     run_dir = Path(run_dir) if run_dir is not None else \
         Path(out) / f"{kind}-{time.strftime('%Y%m%d-%H%M%S')}-seed{config.seed}"
+    if (run_dir / "config.json").is_file():  # a folder holds one config's run: its checkpoints are that config's
+        drift = config_drift(json.loads((run_dir / "config.json").read_text()), config, resources=("runtime.",))
+        _require(not drift, ", ".join(field for field, *_ in drift),
+                 f"differs from the config that made {run_dir} ({run_dir / 'config.json'}); its checkpoints "
+                 "would mix two configs' runs, so give another run folder")
     run_dir.mkdir(parents=True, exist_ok=True)
     resolved = config_to_dict(config)
     (run_dir / "config.json").write_text(json.dumps(resolved, indent=2))

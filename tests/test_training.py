@@ -1,6 +1,7 @@
 """Learned egos: the shared-policy adapter, training, and checkpoints that cannot execute code."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 import pickle
@@ -225,6 +226,22 @@ def test_a_wall_budget_stops_learning_early_and_saves_where_it_stopped(tmp_path)
     assert 0 < latest["agent_steps"] < 1_000_000
     meta = json.loads((run_dir / "checkpoints" / latest["checkpoint"] / "meta.json").read_text())
     assert meta["agent_steps"] == latest["agent_steps"] and meta["wall_s"] >= 3
+
+
+def test_a_run_folder_of_another_config_is_refused_and_keeps_its_run(tmp_path):
+    """--run-dir into a folder that holds another config's run would mix the two runs' checkpoints
+    under the first one's config.json: refused, naming the fields, before anything is written; the
+    same config (its runtime aside) runs there again."""
+    config = load_config(None, {"budget": 64, "checkpoint_every": 64, "learner.ppo.n_steps": 32,
+                                "learner.ppo.batch_size": 32, "learner.ppo.n_epochs": 1})
+    run_dir = train(config, run_dir=tmp_path / "run")
+    kept = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    other = dataclasses.replace(config, seed=1, learner=dataclasses.replace(
+        config.learner, ppo=dataclasses.replace(config.learner.ppo, learning_rate=1e-5)))
+    with pytest.raises(arena.ConfigError, match=r"^learner.ppo.learning_rate, seed: differs from the config that made "):
+        train(other, run_dir=run_dir)
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == kept
+    train(dataclasses.replace(config, runtime=dataclasses.replace(config.runtime, update_threads=2)), run_dir=run_dir)
 
 
 def test_tiny_dqn_run_gives_a_checkpoint_that_loads(tmp_path):
