@@ -54,7 +54,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from arena.config import AttackerConfig, ConfigError, config_from_dict
+from arena.config import AttackerConfig, ConfigError, config_drift, config_from_dict
 from arena.records import read_records, write_records
 from arena.splits import split_seeds
 from arena.stats import paired_difference, rate_interval
@@ -161,12 +161,9 @@ def require_same_measurements(before: dict, now: dict, folder: Path,
     ``config.json`` is ``before`` were made as ``now`` would make them: the same exploit config
     (``runtime`` aside; a field added since had its default) and, where both name a checkpoint,
     the same weights."""
-    defaults = json.loads(json.dumps(dataclasses.asdict(ExploitConfig()), default=list))
-    made = {**defaults, **before["exploit"]}
-    for field in sorted(set(made) | set(now["exploit"])):
-        if field != "runtime" and made.get(field) != now["exploit"].get(field):
-            raise ValueError(f"{field}: {folder} was made with {made.get(field)!r}, not "
-                             f"{now['exploit'].get(field)!r}; {remedy}")
+    for field, made, wanted in config_drift(before["exploit"], config_from_dict(ExploitConfig, now["exploit"]),
+                                            resources=("runtime.",)):
+        raise ValueError(f"{field}: {folder} was made with {made!r}, not {wanted!r}; {remedy}")
     for kind in ("weights", "attacker_weights"):
         for name, digest in now[kind].items():
             if before.get(kind, {}).get(name, digest) != digest:

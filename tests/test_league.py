@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import sqlite3
@@ -401,6 +402,32 @@ def test_a_pooled_exploit_run_trains_each_best_response_once_and_reports_their_m
     assert [(run_dir / f"attacker@s{s}" / "weights.safetensors").stat().st_mtime_ns for s in (0, 1)] == weights
     again = json.loads((run_dir / "exploit.json").read_text())
     assert again["attackers"] == summary["attackers"] and again["train_s"] < 1.0
+
+
+def test_an_exploit_folder_resumes_only_the_measurement_that_started_it(tiny_run, tmp_path, capsys):
+    """Its best responses and records are kept, not made again, so another ego (other weights), or
+    another budget or episode count, is refused before anything is written; more workers are not."""
+    run_dir = tmp_path / "exploit"
+    config = tmp_path / "exploit.json"
+    config.write_text(json.dumps({"attacker_learner": {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1}},
+                                  "baselines": [], "runtime": {"workers": 0}}))
+    args = ["exploit", "--config", str(config), "--steps", "64", "--episodes", "1", "--split", "tune",
+            "--run-dir", str(run_dir)]
+    g0, g1 = (str(tiny_run / "checkpoints" / f"ego@g{g}") for g in (0, 1))
+    league_main([*args, "--ego", g0])
+    kept = {p: p.stat().st_mtime_ns for p in run_dir.rglob("*") if p.is_file()}
+    for changed, message in (([*args, "--ego", g1], r"ego_weights: .*exploit measured '[0-9a-f]{64}', not "
+                                                   r"'[0-9a-f]{64}'; give another --run-dir"),
+                             ([*args, "--ego", g0, "--steps", "128"], r"attacker_steps: .*exploit was made with 64, not 128"),
+                             ([*args, "--ego", g0, "--episodes", "2"], r"episodes: .*exploit was made with 1, not 2")):
+        capsys.readouterr()
+        with pytest.raises(SystemExit):
+            league_main(changed)
+        assert re.search(r"^error: " + message, capsys.readouterr().err, re.MULTILINE)
+    assert {p: p.stat().st_mtime_ns for p in run_dir.rglob("*") if p.is_file()} == kept  # nothing lost
+    league_main([*args, "--ego", g0, "--workers", "0"])  # the same measurement: resumed, nothing retrained
+    weights = run_dir / "attacker" / "weights.safetensors"
+    assert weights.stat().st_mtime_ns == kept[weights]
 
 
 def _synthetic_records(rates: dict[tuple[str, str], float], episodes: int = 40):
