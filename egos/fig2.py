@@ -299,20 +299,23 @@ def markdown(result: dict) -> str:
             lines.append("")
     h = result["hypothesis"]
     lines += ["## The hypothesis: robust gains against passive-non-evident minus against active-evident", "",
-              "Step 3's gain E(pi_s) - E(pi_0) at PNE s minus step 4's at AE s (robust egos), paired.", "",
-              "| s | gain vs PNE (step 3) | gain vs AE (step 4) | difference |", "|---|---|---|---|"]
-    for sigma, row in h["by_sigma"].items():
-        lines.append(f"| {sigma} | {_fmt(row['gain_passive'], True)} | {_fmt(row['gain_active'], True)} | "
-                     f"{_fmt(row['difference'], True)} |")
-    lines += ["", f"**Verdict at s = {HEADLINE_SIGMA:g}: {h['verdict']}.**", "",
-              "The same in collisions (not the paper's measure; beside it because E(pi) scores a drive that "
-              "never crosses as a crash): each kind's change in collision rate, pi_s minus pi_0, and step 3's "
-              "minus step 4's. The hypothesis in these terms would have step 3's change below step 4's.", "",
-              "| s | collision change vs PNE (step 3) | vs AE (step 4) | difference |", "|---|---|---|---|"]
-    for sigma, row in h["by_sigma"].items():
-        lines.append(f"| {sigma} | {_fmt(row['collisions_passive'], True)} | {_fmt(row['collisions_active'], True)} | "
-                     f"{_fmt(row['collisions_difference'], True)} |")
-    lines.append("")
+              "Step 3's gain E(pi_s) - E(pi_0) at PNE s minus step 4's at AE s (robust egos), paired.", ""]
+    if h["by_sigma"]:  # a sweep without robust policies of both kinds (e.g. step 1 alone) has no rows
+        lines += ["| s | gain vs PNE (step 3) | gain vs AE (step 4) | difference |", "|---|---|---|---|"]
+        for sigma, row in h["by_sigma"].items():
+            lines.append(f"| {sigma} | {_fmt(row['gain_passive'], True)} | {_fmt(row['gain_active'], True)} | "
+                         f"{_fmt(row['difference'], True)} |")
+        lines.append("")
+    lines += [f"**Verdict at s = {HEADLINE_SIGMA:g}: {h['verdict']}.**", ""]
+    if h["by_sigma"]:
+        lines += ["The same in collisions (not the paper's measure; beside it because E(pi) scores a drive that "
+                  "never crosses as a crash): each kind's change in collision rate, pi_s minus pi_0, and step 3's "
+                  "minus step 4's. The hypothesis in these terms would have step 3's change below step 4's.", "",
+                  "| s | collision change vs PNE (step 3) | vs AE (step 4) | difference |", "|---|---|---|---|"]
+        for sigma, row in h["by_sigma"].items():
+            lines.append(f"| {sigma} | {_fmt(row['collisions_passive'], True)} | "
+                         f"{_fmt(row['collisions_active'], True)} | {_fmt(row['collisions_difference'], True)} |")
+        lines.append("")
     lines += ["## Issue 20's acceptance figure: pi_0.3 trained against AE against its pi_0", "",
               "Read in each variant: step 1 (plain) and step 4 (robust).", ""]
     for step, a in result["acceptance"].items():

@@ -245,3 +245,31 @@ def test_the_fresh_seed_report_is_what_its_committed_records_give(tmp_path):
     config = json.loads((fresh / "sweep" / "config.json").read_text())
     driven = set(read_records(fresh / "sweep" / "records")["seed"])
     assert driven == set(split_seeds("test", 200, 20_000)) and config["eval_offset"] == 20_000
+
+
+def test_the_step1_fresh_seed_config_is_the_plain_sweep_cut_to_the_acceptance_cells():
+    """results/fig2/fresh_seeds_step1/config.json: configs/fig2_plain.json with its name, the two
+    trained pis and two test cells the figure reads, and the fresh seeds' offset; nothing that makes
+    a policy differs."""
+    committed = json.loads((ROOT / "configs" / "fig2_plain.json").read_text())
+    fresh = json.loads((ROOT / "results" / "fig2" / "fresh_seeds_step1" / "config.json").read_text())
+    assert fresh.pop("name") != committed.pop("name")
+    assert fresh.pop("eval_offset") == 40_000 and "eval_offset" not in committed
+    cut = {"sigma_train": [0.0, 0.3], "train_kinds": ["active_evident"], "sigma_test": [0.0, 0.3],
+           "test_kinds": ["active_evident"]}
+    for field, value in cut.items():
+        assert fresh.pop(field) == value and set(value) <= set(committed.pop(field))
+    assert fresh == committed
+
+
+def test_the_step1_fresh_seed_report_is_what_its_committed_records_give(tmp_path):
+    """results/fig2/fresh_seeds_step1/report/: egos.fig2 on the committed records of step 1's fresh
+    draws, byte for byte, on seeds 40,000-40,199, where the step-1 figure fails (ratio above 0.5)."""
+    fresh = ROOT / "results" / "fig2" / "fresh_seeds_step1"
+    write_report(fresh / "sweep", None, tmp_path)
+    for name in ("tables.md", "summary.json"):
+        assert (tmp_path / name).read_bytes() == (fresh / "report" / name).read_bytes(), name
+    driven = set(read_records(fresh / "sweep" / "records")["seed"])
+    assert driven == set(split_seeds("test", 200, 40_000))
+    figure = json.loads((fresh / "report" / "summary.json").read_text())["acceptance"]["step 1"]
+    assert figure["measured"] and not figure["holds"] and figure["collision_ratio"] > 0.5
