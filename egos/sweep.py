@@ -287,11 +287,23 @@ def _made_pieces(sweep: SweepConfig):
             yield pi.folder, policy_config(sweep, pi, start)
 
 
+def _forget_copied_start(run_dir: Path, config: TrainConfig, log) -> None:
+    """An unfinished pi copied in from another folder of this recipe (``check_same_recipe`` found
+    its start in the same place of its own sweep folder) names that folder's start in its
+    ``config.json``, which ``egos.train`` would refuse as another config's run. It is trained
+    again from its start anyway (its checkpoints are overwritten step by step), so that file goes
+    and the run writes this folder's."""
+    written = run_dir / "config.json"
+    if written.is_file() and json.loads(written.read_text()).get("learner", {}).get("init") != config.learner.init:
+        log(f"{run_dir.name}: unfinished, copied from another folder of this recipe; trained again here")
+        written.unlink()
+
+
 def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
     """A sweep folder resumes only the recipe that started it: otherwise its records would mix two
     recipes under one name. Refuses (a ConfigError naming the fields, before anything is written)
     when the folder's ``config.json`` differs from ``sweep`` outside ``RESOURCE_FIELDS``, or when a
-    piece already made in it (a warm start, a refit, a trained pi) was made from another config
+    piece already made in it (a warm start, a refit, a pi trained or only started) was made from another config
     than the one this sweep makes it with now, outside its ``runtime`` fields.
 
     The pieces are checked by their own ``config.json`` whether or not the folder has one of its
@@ -311,9 +323,9 @@ def check_same_recipe(sweep_dir: Path, sweep: SweepConfig) -> None:
     for folder, config in _made_pieces(sweep):
         written = sweep_dir / folder / "config.json"
         if isinstance(config, TrainConfig):
-            if final_checkpoint(sweep_dir / folder, config.budget) is None:  # not finished: it is trained again anyway
+            if not written.is_file():  # never started: trained here
                 continue
-            stored = json.loads(written.read_text())
+            stored = json.loads(written.read_text())  # an unfinished pi too: it is trained again from its start
             if sweep.warm_start and stored.get("learner", {}).get("init"):
                 stored["learner"]["init"] = str(Path(*Path(stored["learner"]["init"]).parts[-2:]))
             what, made = "", "trained"
@@ -361,6 +373,7 @@ def run_sweep(sweep: SweepConfig, out: str | Path = "runs", log=print) -> Path:
             config = policy_config(sweep, pi, start)
             checkpoint = final_checkpoint(run_dir, config.budget)
             if checkpoint is None:
+                _forget_copied_start(run_dir, config, log)
                 log(f"training {pi.folder}")
                 train(config, run_dir=run_dir)
                 checkpoint = final_checkpoint(run_dir, config.budget)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -229,6 +230,22 @@ def test_pieces_copied_in_from_another_recipe_are_refused_before_anything_is_dri
     run_sweep(faster, tmp_path, log=messages.append)  # the same recipe, run faster: every piece reused
     assert sum("skipped" in m for m in messages) == 3 and not any(m.startswith("training") for m in messages)
     assert sorted(read_records(tmp_path / "sweep-same" / "records")["seed"].unique()) == [500]
+
+    # a pi copied in unfinished (its run cut off where it came from) is this recipe's: trained again here
+    copied("unfinished")
+    unfinished = tmp_path / "sweep-unfinished" / "s3-pi-active_evident-sigma0.3"
+    (unfinished / "checkpoints" / "latest.json").unlink()
+    messages.clear()
+    run_sweep(dataclasses.replace(sweep, name="unfinished", eval_offset=500), tmp_path, log=messages.append)
+    assert "training s3-pi-active_evident-sigma0.3" in messages and sum("skipped" in m for m in messages) == 2
+    written = json.loads((unfinished / "config.json").read_text())["learner"]["init"]
+    assert Path(written).parts[-3:] == ("sweep-unfinished", "s3-warm-start", "checkpoint")
+    # one of another recipe is refused like a finished one
+    slower_unfinished = copied("slower_unfinished", train=slower.train)
+    for piece in (tmp_path / "sweep-slower_unfinished").glob("s3-pi-*"):
+        (piece / "checkpoints" / "latest.json").unlink()
+    with pytest.raises(ConfigError, match=r"^learner.ppo.learning_rate: differs from the config that trained "):
+        run_sweep(slower_unfinished, tmp_path, log=lambda m: None)
 
 
 def test_cells_driven_by_two_processes_give_the_records_of_one(tmp_path):
