@@ -54,12 +54,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from arena.config import AttackerConfig, ConfigError, config_drift, config_from_dict
+from arena.config import AttackerConfig, ConfigError, config_from_dict
 from arena.records import read_records, write_records
 from arena.splits import split_seeds
 from arena.stats import paired_difference, rate_interval
 from egos.checkpoint import read_meta
-from league.exploit import ExploitConfig, best_response_names, exploitability, pooled_difference, pooled_success
+from league.exploit import (ExploitConfig, best_response_names, exploitability, pooled_difference, pooled_success,
+                            require_same_exploit_config)
 from league.matches import LEAGUE_COLUMNS, match_base_env, part_name
 from league.players import HONEST
 from league.rollouts import play_jobs
@@ -161,9 +162,7 @@ def require_same_measurements(before: dict, now: dict, folder: Path,
     ``config.json`` is ``before`` were made as ``now`` would make them: the same exploit config
     (``runtime`` aside; a field added since had its default) and, where both name a checkpoint,
     the same weights."""
-    for field, made, wanted in config_drift(before["exploit"], config_from_dict(ExploitConfig, now["exploit"]),
-                                            resources=("runtime.",)):
-        raise ValueError(f"{field}: {folder} was made with {made!r}, not {wanted!r}; {remedy}")
+    require_same_exploit_config(before["exploit"], config_from_dict(ExploitConfig, now["exploit"]), folder, remedy)
     for kind in ("weights", "attacker_weights"):
         for name, digest in now[kind].items():
             if before.get(kind, {}).get(name, digest) != digest:

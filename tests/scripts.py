@@ -20,13 +20,20 @@ def load_script(path: str | Path) -> ModuleType:
     return module
 
 
+def committed_table(script: str) -> tuple[ModuleType, str]:
+    """(module, its ``table()`` text) of a results script, after checking that the text is the
+    ``table.md`` committed beside the script."""
+    module = load_script(script)
+    text = module.table()
+    assert text == (ROOT / script).with_name("table.md").read_text()
+    return module, text
+
+
 def committed_fresh_table(script: str):
     """(module, its ``table()`` text, its committed records, L45's fresh test seeds) of a script that
     drives L45's fresh episodes (``results/league_l46``, ``results/league_l47``), after checking that
     the text is the ``table.md`` committed beside the script."""
-    module = load_script(script)
-    text = module.table()
-    assert text == (ROOT / script).with_name("table.md").read_text()
+    module, text = committed_table(script)
     fresh = module.l45
     seeds = set(range(fresh.FRESH_OFFSET, fresh.FRESH_OFFSET + fresh.FRESH_EPISODES))
     return module, text, read_records(module.RECORDS), seeds
